@@ -1,0 +1,210 @@
+"""The curriculum interface every sampler implements, and the name -> class registry.
+
+A curriculum is a side channel of the env: the env asks it for commands when envs reset
+(:meth:`Curriculum.sample`) and hands it the episode-mean tracking rewards of each finished episode
+(:meth:`Curriculum.update`). It never sees the policy. Everything it holds is in
+:meth:`Curriculum.state_dict`, made only of tensors and Python scalars so that checkpoints load with
+``torch.load(..., weights_only=True)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+
+from hacl.curricula.grid import AXES, CommandGrid, GridConfig
+from hacl.errors import HaclError
+
+STATE_FORMAT = 1
+EnvIds = np.ndarray | torch.Tensor | Sequence[int] | int
+
+
+def normalise(weights: np.ndarray, mask: np.ndarray, eps: float = 0.0) -> np.ndarray:
+    """``(w + eps) / sum(w + eps)`` over the masked cells, 0 elsewhere (eq. 8); uniform if all are 0."""
+    p = np.where(mask, np.asarray(weights, dtype=np.float64) + eps, 0.0)
+    total = p.sum()
+    if not np.isfinite(total) or total <= 0.0:
+        p = mask.astype(np.float64)
+        total = p.sum()
+    return p / total
+
+
+def draw_bins(probabilities: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` bins drawn from ``probabilities`` by inverse CDF; a bin of probability 0 is never drawn."""
+    cdf = np.cumsum(probabilities)
+    u = rng.random(n) * cdf[-1]
+    return np.minimum(np.searchsorted(cdf, u, side="right"), len(cdf) - 1).astype(np.int64)
+
+
+def entropy(p: np.ndarray) -> float:
+    """Shannon entropy (nats) of a distribution over bins."""
+    nz = p[p > 0]
+    return float(-(nz * np.log(nz)).sum())
+
+
+class Curriculum(ABC):
+    """A meta-sampler over the command grid. Subclasses set ``name`` and ``config_class``."""
+
+    name: ClassVar[str]
+    config_class: ClassVar[type]
+
+    def __init__(self, grid: CommandGrid, config: Any, seed: int = 0) -> None:
+        self.grid = grid
+        self.config = config
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(self.seed)
+        self.num_updates = 0
+        self.num_episodes = 0
+        self.num_dropped = 0
+
+    # ----------------------------------------------------------------- the three calls
+    def sample(self, env_ids: EnvIds) -> tuple[np.ndarray, np.ndarray]:
+        """Bins and commands for the given envs: ``(bin_ids (n,) int64, commands (n, 3) float32)``."""
+        n = int(env_ids) if isinstance(env_ids, int) else len(env_ids)
+        if n == 0:
+            return np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=np.float32)
+        return self._draw(n)
+
+    def update(self, bin_ids: Any, r_lin: Any, r_ang: Any) -> None:
+        """Feed the episode means of finished episodes, in time order. Non-finite rewards are dropped."""
+        bins = np.asarray(_numpy(bin_ids), dtype=np.int64).reshape(-1)
+        lin = np.asarray(_numpy(r_lin), dtype=np.float64).reshape(-1)
+        ang = np.asarray(_numpy(r_ang), dtype=np.float64).reshape(-1)
+        if not len(bins) == len(lin) == len(ang):
+            raise HaclError(
+                f"curriculum.update: bin_ids, r_lin and r_ang differ in length ({len(bins)}, {len(lin)}, {len(ang)})"
+            )
+        if len(bins) and (bins.min() < 0 or bins.max() >= self.grid.num_bins):
+            raise HaclError(f"curriculum.update: bin ids must lie in [0, {self.grid.num_bins})")
+        finite = np.isfinite(lin) & np.isfinite(ang)
+        self.num_dropped += int((~finite).sum())
+        bins, lin, ang = bins[finite], lin[finite], ang[finite]
+        if len(bins) == 0:
+            return
+        self._update(bins, lin, ang)
+        self.num_updates += 1
+        self.num_episodes += len(bins)
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue identically: weights, models, optimiser, active box, RNG, counters."""
+        return {
+            "format": STATE_FORMAT,
+            "name": self.name,
+            "grid_shape": list(self.grid.shape),
+            "counters": [self.num_updates, self.num_episodes, self.num_dropped],
+            "rng": self.rng.bit_generator.state,
+            "sampler": self._state(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        if not isinstance(state, dict) or state.get("format") != STATE_FORMAT or "sampler" not in state:
+            raise HaclError("not a hacl curriculum state")
+        if state["name"] != self.name:
+            raise HaclError(f"the state is of curriculum '{state['name']}', not '{self.name}'")
+        if list(state["grid_shape"]) != list(self.grid.shape):
+            raise HaclError(f"the state is for a {state['grid_shape']} grid, not {list(self.grid.shape)}")
+        self.num_updates, self.num_episodes, self.num_dropped = (int(c) for c in state["counters"])
+        self.rng.bit_generator.state = state["rng"]
+        self._load_state(state["sampler"])
+
+    def stats(self) -> dict[str, float]:
+        """Scalars for logging: active box, entropy of the sampling distribution, counters, and the sampler's own."""
+        p = self.probabilities()
+        active = int(self.grid.active_mask(self.half_width).sum())
+        out = {f"{axis}_max": float(a) for axis, a in zip(AXES, self.half_width, strict=True)}
+        h = entropy(p)
+        out |= {
+            "active_bins": float(active),
+            "entropy": h,
+            "entropy_normalised": h / np.log(active) if active > 1 else 1.0,
+            "episodes": float(self.num_episodes),
+            "dropped_events": float(self.num_dropped),
+        }
+        return out | self._stats()
+
+    # ----------------------------------------------------------------- what samplers provide
+    @property
+    @abstractmethod
+    def half_width(self) -> np.ndarray:
+        """Half-widths (vx, vy, wz) of the active box."""
+
+    @abstractmethod
+    def probabilities(self) -> np.ndarray:
+        """The sampling distribution over all bins (0 outside the active box), for logging and tests."""
+
+    @abstractmethod
+    def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None: ...
+
+    def _draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Two-stage sampling (eq. 9): a bin from the distribution, then a command uniform in it."""
+        bins = draw_bins(self.probabilities(), n, self.rng)
+        return bins, self.grid.sample_in_cells(bins, self.half_width, self.rng)
+
+    def _state(self) -> dict[str, Any]:
+        return {}
+
+    def _load_state(self, state: dict[str, Any]) -> None:
+        return None
+
+    def _stats(self) -> dict[str, float]:
+        return {}
+
+
+def _numpy(x: Any) -> Any:
+    return x.detach().cpu().numpy() if isinstance(x, torch.Tensor) else x
+
+
+def tensor(x: np.ndarray) -> torch.Tensor:
+    """A numpy array as a tensor for a state dict (copied, so later in-place changes do not leak in)."""
+    return torch.from_numpy(np.array(x, copy=True))
+
+
+# --------------------------------------------------------------------- registry
+CURRICULA: dict[str, type[Curriculum]] = {}
+
+
+def register(cls: type[Curriculum]) -> type[Curriculum]:
+    """Class decorator: make a sampler available to :func:`make_curriculum` under ``cls.name``."""
+    CURRICULA[cls.name] = cls
+    return cls
+
+
+def build_config(config_class: type, overrides: dict[str, Any], where: str) -> Any:
+    """A frozen config dataclass from keyword overrides; nested dataclass fields accept dicts."""
+    fields = {f.name: f for f in dataclasses.fields(config_class)}
+    hints = typing.get_type_hints(config_class)
+    values = {}
+    for key, value in overrides.items():
+        if key not in fields:
+            raise HaclError(f"{where} has no option '{key}' (options: {', '.join(fields)})")
+        kind = hints[key]
+        if isinstance(value, dict) and dataclasses.is_dataclass(kind):
+            value = build_config(kind, value, f"{where}.{key}")
+        values[key] = value
+    return config_class(**values)
+
+
+def make_curriculum(
+    name: str,
+    grid: GridConfig | CommandGrid | None = None,
+    seed: int = 0,
+    config: Any = None,
+    **overrides: Any,
+) -> Curriculum:
+    """Build a registered sampler: ``make_curriculum("hacl", predictor="gru", kappa=0.2)``."""
+    if name not in CURRICULA:
+        raise HaclError(f"unknown curriculum '{name}' (known: {', '.join(sorted(CURRICULA))})")
+    cls = CURRICULA[name]
+    if config is None:
+        config = build_config(cls.config_class, overrides, f"curriculum '{name}'")
+    elif overrides:
+        config = dataclasses.replace(config, **overrides)
+    if not isinstance(grid, CommandGrid):
+        grid = CommandGrid(grid)
+    return cls(grid, config, seed)

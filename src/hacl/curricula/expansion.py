@@ -1,0 +1,122 @@
+"""Range expansion of the active command box (paper eq. 10), shared by HACL, UCB and Thompson sampling.
+
+``v_max <- min(v_max + (dv, dv, dw), V)`` on a success. The paper does not say what the success is
+measured on, and its Fig. 3 shows vx, vy and wz growing at different rates, which one joint rule cannot
+produce. So each axis is judged on its own frontier: the active cells that hold the box's edge on that
+axis. Events that land in them are accumulated; once ``min_episodes`` of them have arrived the axis
+grows if their mean ``r_lin`` and mean ``r_ang`` both beat the thresholds (Margolis et al.: 0.8 and
+0.5), and the window starts again either way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+
+from hacl.curricula.base import Curriculum
+from hacl.curricula.grid import CommandGrid
+from hacl.errors import HaclError
+
+
+@dataclass(frozen=True)
+class ExpansionConfig:
+    """When the active box grows."""
+
+    r_lin_threshold: float = 0.8
+    """Mean frontier r_lin above which an axis grows (Margolis et al., rapid locomotion: 0.8)."""
+    r_ang_threshold: float = 0.5
+    """Mean frontier r_ang above which an axis grows (Margolis et al.: 0.5)."""
+    min_episodes: int = 50
+    """Frontier episodes per axis averaged for one decision (the update window)."""
+
+    def __post_init__(self) -> None:
+        if self.min_episodes < 1:
+            raise HaclError(f"expansion.min_episodes must be >= 1, got {self.min_episodes}")
+
+
+class RangeExpansion:
+    """The active box and its per-axis frontier windows."""
+
+    def __init__(self, grid: CommandGrid, config: ExpansionConfig) -> None:
+        self.grid = grid
+        self.config = config
+        self.half_width = grid.initial.copy()
+        self._sums = np.zeros((3, 2))  # per axis: summed r_lin, r_ang of frontier episodes
+        self._counts = np.zeros(3, dtype=np.int64)
+        self._frontier = grid.frontier_masks(self.half_width)
+
+    def observe(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> bool:
+        """Feed finished episodes; grow the axes whose frontier window succeeded. True if the box grew."""
+        grew = False
+        cfg = self.config
+        for axis in range(3):
+            if self.half_width[axis] >= self.grid.limits[axis]:
+                continue
+            on_frontier = self._frontier[axis][bin_ids]
+            self._sums[axis] += (r_lin[on_frontier].sum(), r_ang[on_frontier].sum())
+            self._counts[axis] += int(on_frontier.sum())
+            if self._counts[axis] >= cfg.min_episodes:
+                mean_lin, mean_ang = self._sums[axis] / self._counts[axis]
+                if mean_lin > cfg.r_lin_threshold and mean_ang > cfg.r_ang_threshold:
+                    self.half_width[axis] = min(
+                        self.half_width[axis] + self.grid.step[axis], self.grid.limits[axis]
+                    )
+                    grew = True
+                self._sums[axis] = 0.0
+                self._counts[axis] = 0
+        if grew:
+            self._frontier = self.grid.frontier_masks(self.half_width)
+        return grew
+
+    def state_dict(self) -> dict:
+        return {
+            "half_width": torch.from_numpy(self.half_width.copy()),
+            "sums": torch.from_numpy(self._sums.copy()),
+            "counts": torch.from_numpy(self._counts.copy()),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.half_width = state["half_width"].numpy().astype(np.float64).copy()
+        self._sums = state["sums"].numpy().astype(np.float64).copy()
+        self._counts = state["counts"].numpy().astype(np.int64).copy()
+        self._frontier = self.grid.frontier_masks(self.half_width)
+
+
+class ExpandingCurriculum(Curriculum):
+    """A sampler whose active box follows eq. 10. Subclasses learn from events in :meth:`_learn`."""
+
+    def __init__(self, grid: CommandGrid, config: Any, seed: int = 0) -> None:
+        super().__init__(grid, config, seed)
+        self.expansion = RangeExpansion(grid, config.expansion)
+
+    @property
+    def half_width(self) -> np.ndarray:
+        return self.expansion.half_width
+
+    @property
+    def active(self) -> np.ndarray:
+        """Mask of the cells that meet the active box."""
+        return self.grid.active_mask(self.half_width)
+
+    def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
+        self._learn(bin_ids, r_lin, r_ang)
+        self.expansion.observe(bin_ids, r_lin, r_ang)
+
+    def _own_state(self) -> dict[str, Any]:
+        return {}
+
+    def _load_own_state(self, state: dict[str, Any]) -> None:
+        return None
+
+    def _state(self) -> dict[str, Any]:
+        return {"expansion": self.expansion.state_dict(), **self._own_state()}
+
+    def _load_state(self, state: dict[str, Any]) -> None:
+        self.expansion.load_state_dict(state["expansion"])
+        self._load_own_state(state)

@@ -1,0 +1,5 @@
+"""The one exception type the CLI turns into a single line on stderr."""
+
+
+class HaclError(ValueError):
+    """A problem with the user's input (a name, a config value, a file): shown as one line, exit code 2."""
