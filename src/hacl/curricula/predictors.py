@@ -105,7 +105,8 @@ class RecurrentPredictor(RewardPredictor):
         self, bins: torch.Tensor, rewards: torch.Tensor, state: State
     ) -> tuple[torch.Tensor, State]:
         x = self.bin_input(bins) + self.reward_input(rewards)  # (T, H)
-        length, num_events = self.bptt_length, x.shape[0]
+        num_events = x.shape[0]
+        length = min(self.bptt_length, num_events)
         chunks = -(-num_events // length)
         starts, carry = [], state
         with torch.no_grad():

@@ -106,7 +106,7 @@ class SelfPaced(Curriculum):
         mu_q, sd_q = self.mu.copy(), self.sd.copy()
 
         def unpack(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            return theta[:3], np.maximum(np.exp(theta[3:]), cfg.min_sd)
+            return np.clip(theta[:3], -1.0, 1.0), np.exp(np.clip(theta[3:], np.log(cfg.min_sd), np.log(10.0)))
 
         def performance(theta: np.ndarray) -> float:
             mu, sd = unpack(theta)

@@ -1,0 +1,1 @@
+"""Evaluation: metrics, statistics and plots of trained policies and curricula."""

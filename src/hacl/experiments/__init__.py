@@ -1,0 +1,1 @@
+"""Experiments: one function each, producing a table and its plots."""

@@ -1,0 +1,228 @@
+"""Every curriculum on the SURROGATE test bed: a table and a plot in seconds, not locomotion results.
+
+Each sampler runs against :class:`hacl.curricula.testbed.SurrogateLearner` for several seeds: every
+iteration it draws a command bin for each env, the surrogate runs one episode per env and learns, and
+the sampler is updated with the episodes' tracking rewards. The table reports, as mean ± 95 % CI over
+seeds, how much of the full command box the surrogate mastered and how far the active box grew.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+import numpy as np
+import torch
+import yaml
+
+from hacl.curricula import CURRICULA, CommandGrid, GridConfig, make_curriculum
+from hacl.curricula.testbed import SurrogateConfig, SurrogateLearner
+from hacl.errors import HaclError
+from hacl.evaluation.statistics import mean_ci
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+DEFAULT_SAMPLERS = (
+    "uniform",
+    "fixed_schedule",
+    "grid_adaptive",
+    "ucb",
+    "thompson",
+    "alp_gmm",
+    "self_paced",
+    "hacl",
+    "hacl:weight_rule=centered",
+    "hacl:predictor=mlp",
+)
+SERIES = ("mastered", "vx_max", "mastered_vx", "r_lin", "entropy_normalised")
+
+
+@dataclass(frozen=True)
+class SurrogateComparisonConfig:
+    """What the surrogate comparison runs and where it writes."""
+
+    out: Path = Path("runs/testbed")
+    """Folder for results.csv, table.md, comparison.png, report.md, config.yaml and curriculum states."""
+    samplers: tuple[str, ...] = DEFAULT_SAMPLERS
+    """Samplers as NAME or NAME:option=value,option=value (e.g. hacl:predictor=lstm)."""
+    seeds: int = 3
+    """Seeds per sampler (0 .. seeds-1)."""
+    num_envs: int = 1024
+    """Episodes per iteration (one per env)."""
+    iterations: int = 150
+    """Iterations per run."""
+    grid: GridConfig = field(default_factory=GridConfig)
+    learner: SurrogateConfig = field(default_factory=SurrogateConfig)
+
+    def __post_init__(self) -> None:
+        if self.seeds < 1 or self.num_envs < 1 or self.iterations < 1:
+            raise HaclError("testbed: seeds, num_envs and iterations must be >= 1")
+        for spec in self.samplers:
+            parse_sampler(spec)
+
+
+def parse_sampler(spec: str) -> tuple[str, dict[str, Any]]:
+    """``"hacl:predictor=lstm,kappa=0.1"`` -> ``("hacl", {"predictor": "lstm", "kappa": 0.1})``."""
+    name, _, options = spec.partition(":")
+    if name not in CURRICULA:
+        raise HaclError(f"unknown curriculum '{name}' (known: {', '.join(sorted(CURRICULA))})")
+    overrides = {}
+    for item in filter(None, options.split(",")):
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise HaclError(f"sampler option '{item}' in '{spec}' needs the form key=value")
+        overrides[key.strip()] = yaml.safe_load(value)
+    return name, overrides
+
+
+def run_one(
+    spec: str, seed: int, config: SurrogateComparisonConfig
+) -> tuple[dict[str, np.ndarray], float, Any]:
+    """One sampler, one seed: per-iteration series, seconds per sample+update, and the final curriculum."""
+    name, overrides = parse_sampler(spec)
+    grid = CommandGrid(config.grid)
+    curriculum = make_curriculum(name, grid=grid, seed=seed, **overrides)
+    learner = SurrogateLearner(grid, config.learner, seed=seed + 10_000)
+    env_ids = np.arange(config.num_envs)
+    series = {key: np.zeros(config.iterations) for key in SERIES}
+    curriculum_seconds = 0.0
+    for it in range(config.iterations):
+        start = time.perf_counter()
+        bins, _ = curriculum.sample(env_ids)
+        curriculum_seconds += time.perf_counter() - start
+        r_lin, r_ang = learner.run_episodes(bins)
+        start = time.perf_counter()
+        curriculum.update(bins, r_lin, r_ang)
+        curriculum_seconds += time.perf_counter() - start
+        stats = curriculum.stats()
+        series["mastered"][it] = learner.mastered_fraction()
+        series["vx_max"][it] = stats["vx_max"]
+        series["mastered_vx"][it] = learner.mastered_vx()
+        series["r_lin"][it] = float(r_lin.mean())
+        series["entropy_normalised"][it] = stats["entropy_normalised"]
+    return series, curriculum_seconds / config.iterations, curriculum
+
+
+def run_comparison(
+    config: SurrogateComparisonConfig, progress_fn: Callable[[str, int, float], None] | None = None
+) -> dict[str, Any]:
+    """Run every sampler for every seed and write the table, plot and report into ``config.out``."""
+    out = Path(config.out)
+    try:
+        (out / "checkpoints").mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise HaclError(f"cannot write to {out}: {err.strerror}") from None
+    runs: dict[str, list[dict[str, np.ndarray]]] = {}
+    seconds: dict[str, list[float]] = {}
+    for spec in config.samplers:
+        runs[spec], seconds[spec] = [], []
+        for seed in range(config.seeds):
+            series, per_iteration, curriculum = run_one(spec, seed, config)
+            runs[spec].append(series)
+            seconds[spec].append(per_iteration)
+            if seed == 0:
+                torch.save(curriculum.state_dict(), out / "checkpoints" / f"{_slug(spec)}.pt")
+            if progress_fn is not None:
+                progress_fn(spec, seed, per_iteration)
+    rows = _table_rows(runs, seconds)
+    _write_outputs(out, config, runs, rows)
+    return {"rows": rows, "runs": runs}
+
+
+def _slug(spec: str) -> str:
+    return spec.replace(":", "-").replace("=", "_").replace(",", "-")
+
+
+def _table_rows(runs: dict[str, list[dict]], seconds: dict[str, list[float]]) -> list[dict[str, Any]]:
+    rows = []
+    for spec, seed_runs in runs.items():
+        row: dict[str, Any] = {"sampler": spec, "n": len(seed_runs)}
+        for key in ("mastered", "mastered_vx", "vx_max", "r_lin"):
+            row[key], row[f"{key}_ci"] = mean_ci(np.array([s[key][-1] for s in seed_runs]))
+        row["ms_per_iteration"] = 1000 * float(np.mean(seconds[spec]))
+        rows.append(row)
+    return rows
+
+
+def _markdown_table(rows: list[dict[str, Any]], config: SurrogateComparisonConfig) -> str:
+    lines = [
+        f"SURROGATE test bed, not locomotion: {config.num_envs} episodes x {config.iterations} iterations, "
+        f"grid {'x'.join(map(str, config.grid.bins))}, mean ± 95 % CI over n seeds.",
+        "",
+        "| sampler | n | mastered share of box | mastered vx (m/s) | active vx_max (m/s) | "
+        "episode r_lin (last) | curriculum ms / iteration |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| `{r['sampler']}` | {r['n']} | {r['mastered']:.3f} ± {r['mastered_ci']:.3f} | "
+            f"{r['mastered_vx']:.2f} ± {r['mastered_vx_ci']:.2f} | {r['vx_max']:.2f} ± {r['vx_max_ci']:.2f} | "
+            f"{r['r_lin']:.3f} ± {r['r_lin_ci']:.3f} | {r['ms_per_iteration']:.1f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _plot(path: Path, runs: dict[str, list[dict[str, np.ndarray]]]) -> None:
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
+    panels = (
+        ("mastered", "share of the full box mastered (c > 0.8)"),
+        ("vx_max", "active box vx_max (m/s)"),
+        ("entropy_normalised", "normalised entropy of the sampling distribution"),
+    )
+    for ax, (key, label) in zip(axes, panels, strict=True):
+        for spec, seed_runs in runs.items():
+            data = np.stack([s[key] for s in seed_runs])
+            mean = data.mean(axis=0)
+            half = np.array([mean_ci(data[:, i])[1] for i in range(data.shape[1])])
+            x = np.arange(1, len(mean) + 1)
+            ax.plot(x, mean, label=spec)
+            ax.fill_between(x, mean - half, mean + half, alpha=0.15)
+        ax.set_xlabel("iteration")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Curricula on the SURROGATE test bed (a toy learner, not locomotion); bands: 95 % CI over seeds")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _write_outputs(
+    out: Path, config: SurrogateComparisonConfig, runs: dict[str, list[dict]], rows: list[dict[str, Any]]
+) -> None:
+    (out / "config.yaml").write_text(yaml.safe_dump(_plain(dataclasses.asdict(config)), sort_keys=False))
+    with open(out / "results.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    series = {spec: [{k: v.tolist() for k, v in s.items()} for s in seed_runs] for spec, seed_runs in runs.items()}
+    (out / "series.json").write_text(json.dumps(series))
+    table = _markdown_table(rows, config)
+    (out / "table.md").write_text(table)
+    _plot(out / "comparison.png", runs)
+    (out / "report.md").write_text(
+        "# Curricula on the surrogate test bed\n\n"
+        "The learner is a toy (`hacl.curricula.testbed`): competence spreads from trained bins to their "
+        "neighbours and training far beyond the frontier hurts. It shows how the samplers behave, not how "
+        "a robot learns.\n\n" + table + "\n![comparison](comparison.png)\n\n"
+        "Files: `results.csv` (this table), `series.json` (every per-iteration series), `config.yaml`, "
+        "`checkpoints/` (the seed-0 curriculum states, `torch.load(..., weights_only=True)`).\n"
+    )
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    return value

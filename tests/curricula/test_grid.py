@@ -1,0 +1,122 @@
+"""Command grid geometry and the range expansion of eq. 10, against hand computations."""
+
+import numpy as np
+import pytest
+
+from hacl.curricula.expansion import ExpansionConfig, RangeExpansion
+from hacl.curricula.grid import CommandGrid, GridConfig
+from hacl.errors import HaclError
+
+# A small grid whose cells are unit cubes: x in [-2, 2] (4 cells), y and z in [-1, 1] (2 cells each).
+SMALL = GridConfig(limits=(2.0, 1.0, 1.0), bins=(4, 2, 2), initial=(0.5, 0.5, 0.5), step=(0.5, 0.5, 0.5))
+
+
+def test_default_grid_is_the_papers():
+    grid = CommandGrid()
+    assert grid.shape == (20, 10, 20) and grid.num_bins == 4000
+    np.testing.assert_allclose(grid.cell_width, [0.7, 0.2, 0.4])
+
+
+def test_active_cells_and_overlap_volume_by_hand():
+    grid = CommandGrid(SMALL)
+    active = grid.active_mask(grid.initial)
+    # x cells [-1, 0] and [0, 1] meet (-0.5, 0.5); both y and both z cells do: 2 * 2 * 2 = 8.
+    assert active.sum() == 8
+    assert set(grid.cell_index[active][:, 0]) == {1, 2}
+    volume = grid.overlap_volume(grid.initial)
+    np.testing.assert_allclose(volume[active], 0.5**3)
+    assert np.all(volume[~active] == 0)
+    # A box edge on a cell boundary does not activate the next cell (open box).
+    assert grid.active_mask(np.array([1.0, 1.0, 1.0])).sum() == 8
+
+
+def test_bin_layout_and_lookup_are_inverse():
+    grid = CommandGrid()
+    assert np.array_equal(grid.bin_of(grid.centers), np.arange(grid.num_bins))
+    # C order: the last axis (wz) varies fastest.
+    assert grid.cell_index[1].tolist() == [0, 0, 1]
+    assert grid.bin_of(np.array([[100.0, -100.0, 0.01]]))[0] == np.ravel_multi_index((19, 0, 10), (20, 10, 20))
+
+
+def test_commands_lie_in_their_cell_and_the_active_box():
+    grid = CommandGrid()
+    rng = np.random.default_rng(0)
+    a = np.array([1.3, 0.5, 2.2])
+    active = np.flatnonzero(grid.active_mask(a))
+    bins = rng.choice(active, size=50_000)
+    c = grid.sample_in_cells(bins, a, rng)
+    assert np.all(c >= grid.cell_low[bins] - 1e-6) and np.all(c <= grid.cell_high[bins] + 1e-6)
+    assert np.all(np.abs(c) <= a + 1e-6)
+    # Uniform inside the clipped cell: the edge cell [0.7, 1.4] x .. clipped to [0.7, 1.3] has mean 1.0.
+    edge = np.isclose(grid.cell_low[bins, 0], 0.7)
+    assert edge.sum() > 1000
+    assert c[edge, 0].mean() == pytest.approx(1.0, abs=0.01)
+
+
+def test_frontier_is_the_outer_active_layer():
+    grid = CommandGrid(SMALL)
+    frontier = grid.frontier_masks(grid.initial)
+    active = grid.active_mask(grid.initial)
+    # Every active cell reaches past +-0.5 on every axis here, so all of them are on every frontier.
+    assert np.array_equal(frontier[0], active)
+    a = np.array([1.5, 0.5, 0.5])  # x now spans cells 0..3; only cells 0 and 3 hold the x edge
+    frontier = grid.frontier_masks(a)
+    assert set(grid.cell_index[frontier[0]][:, 0]) == {0, 3}
+
+
+def _events(grid, bins, r_lin, r_ang):
+    n = len(bins)
+    return np.asarray(bins), np.full(n, r_lin), np.full(n, r_ang)
+
+
+def test_expansion_by_hand():
+    grid = CommandGrid(SMALL)
+    exp = RangeExpansion(grid, ExpansionConfig(r_lin_threshold=0.8, r_ang_threshold=0.5, min_episodes=10))
+    frontier_bin = np.flatnonzero(grid.frontier_masks(grid.initial)[0])[0]
+    # 9 good episodes: not enough for a decision.
+    assert not exp.observe(*_events(grid, [frontier_bin] * 9, 0.9, 0.6))
+    np.testing.assert_allclose(exp.half_width, [0.5, 0.5, 0.5])
+    # The 10th: mean r_lin 0.9 > 0.8 and r_ang 0.6 > 0.5 on every axis -> each axis grows by 0.5.
+    assert exp.observe(*_events(grid, [frontier_bin], 0.9, 0.6))
+    np.testing.assert_allclose(exp.half_width, [1.0, 1.0, 1.0])  # y and z capped at their limit 1
+    # A failing window (mean r_lin 0.7) resets without growth.
+    frontier_bin = np.flatnonzero(grid.frontier_masks(exp.half_width)[0])[0]
+    assert not exp.observe(*_events(grid, [frontier_bin] * 10, 0.7, 0.9))
+    np.testing.assert_allclose(exp.half_width, [1.0, 1.0, 1.0])
+    # Mixed window: 5 at 0.9 and 5 at 0.75 -> mean 0.825 > 0.8 -> grows to 1.5, then 2.0, then capped.
+    bins, lin, ang = _events(grid, [frontier_bin] * 10, 0.9, 0.6)
+    lin[5:] = 0.75
+    assert exp.observe(bins, lin, ang)
+    assert exp.half_width[0] == pytest.approx(1.5)
+    for _ in range(3):
+        exp.observe(*_events(grid, [np.flatnonzero(grid.frontier_masks(exp.half_width)[0])[0]] * 10, 1, 1))
+    assert exp.half_width[0] == pytest.approx(2.0)
+
+
+def test_events_off_the_frontier_do_not_count():
+    grid = CommandGrid(GridConfig(limits=(3.0, 1.0, 1.0), bins=(6, 2, 2), initial=(1.5, 1.0, 1.0)))
+    exp = RangeExpansion(grid, ExpansionConfig(min_episodes=5))
+    inner = grid.bin_of(np.array([[0.2, 0.2, 0.2]]))[0]
+    assert not grid.frontier_masks(exp.half_width)[0][inner]
+    exp.observe(*_events(grid, [inner] * 100, 1.0, 1.0))
+    assert exp.half_width[0] == 1.5
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"bins": (0, 10, 20)}, "at least 1 cell"),
+        ({"limits": (0.5, 1.0, 4.0)}, "initial vx half-width 1.0"),
+        ({"limits": (7.0, -1.0, 4.0)}, "must be positive"),
+        ({"initial": (1.0, 0.5)}, "needs 3 values"),
+        ({"step": (0.5, -0.1, 0.5)}, "step must be >= 0"),
+    ],
+)
+def test_impossible_grids_raise_one_clear_error(kwargs, message):
+    with pytest.raises(HaclError, match=message):
+        GridConfig(**kwargs)
+
+
+def test_expansion_needs_a_positive_window():
+    with pytest.raises(HaclError, match="min_episodes"):
+        ExpansionConfig(min_episodes=0)

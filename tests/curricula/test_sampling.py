@@ -1,0 +1,62 @@
+"""Draws follow the sampling distribution and never leave the active box."""
+
+import numpy as np
+from scipy import stats
+
+from hacl.curricula import make_curriculum
+from hacl.curricula.base import draw_bins
+
+
+def _chi_square_p(probabilities, bins):
+    support = probabilities > 0
+    observed = np.bincount(bins, minlength=len(probabilities))
+    assert observed[~support].sum() == 0  # a bin of probability 0 is never drawn
+    expected = probabilities[support] * len(bins)
+    return stats.chisquare(observed[support], expected).pvalue
+
+
+def test_draws_follow_pi_meta_goodness_of_fit():
+    c = make_curriculum("hacl", seed=0)
+    rng = np.random.default_rng(1)
+    active = c.grid.active_mask(c.half_width)
+    c.weights[active] = rng.random(active.sum()) ** 3  # a far from uniform pi_meta
+    c.weights[np.flatnonzero(active)[:10]] = 0.0
+    p = c.probabilities()
+    bins = np.concatenate([c.sample(4096)[0] for _ in range(100)])
+    assert _chi_square_p(p, bins) > 1e-3
+    # The same test rejects a wrong distribution: the check has teeth.
+    wrong = np.where(active, 1.0, 0.0) / active.sum()
+    assert _chi_square_p(wrong, bins) < 1e-6
+
+
+def test_goodness_of_fit_for_weighted_baselines(trained, sampler_name):
+    if sampler_name in ("thompson", "alp_gmm"):
+        return  # their probabilities() is a summary (posterior means / densities), not the draw law
+    bins = np.concatenate([trained.sample(4096)[0] for _ in range(40)])
+    assert _chi_square_p(trained.probabilities(), bins) > 1e-3
+
+
+def test_draw_bins_never_picks_zero_probability():
+    p = np.array([0.0, 0.5, 0.0, 0.5, 0.0])
+    bins = draw_bins(p, 100_000, np.random.default_rng(0))
+    assert set(np.unique(bins)) == {1, 3}
+
+
+def test_commands_stay_in_their_cell_and_the_active_box(trained):
+    grid = trained.grid
+    bins, commands = trained.sample(20_000)
+    assert bins.dtype == np.int64 and commands.shape == (20_000, 3) and commands.dtype == np.float32
+    assert np.all(grid.active_mask(trained.half_width)[bins])
+    tol = 1e-5
+    assert np.all(commands >= grid.cell_low[bins] - tol) and np.all(commands <= grid.cell_high[bins] + tol)
+    assert np.all(np.abs(commands) <= trained.half_width + tol)
+
+
+def test_sample_accepts_env_ids_of_any_kind():
+    import torch
+
+    c = make_curriculum("uniform")
+    assert len(c.sample(torch.arange(7))[0]) == 7
+    assert len(c.sample(np.arange(5))[0]) == 5
+    assert len(c.sample([1, 2])[0]) == 2
+    assert c.sample([])[1].shape == (0, 3)
