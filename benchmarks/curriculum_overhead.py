@@ -52,7 +52,12 @@ def ppo_update_seconds(num_envs: int, steps: int, hidden: tuple[int, ...], repea
     )
     groups = {"actor": ["policy"], "critic": ["critic"]}
     actor = MLPModel(
-        obs, groups, "actor", ACTIONS, hidden_dims=hidden, activation="elu",
+        obs,
+        groups,
+        "actor",
+        ACTIONS,
+        hidden_dims=hidden,
+        activation="elu",
         distribution_cfg={"class_name": "GaussianDistribution", "init_std": 1.0},
     )
     critic = MLPModel(obs, groups, "critic", 1, hidden_dims=hidden, activation="elu")
@@ -72,7 +77,11 @@ def ppo_update_seconds(num_envs: int, steps: int, hidden: tuple[int, ...], repea
 
 
 def curriculum_seconds(spec: str, num_envs: int, events: int, iterations: int) -> float:
-    """Median wall time of one iteration's ``sample(events)`` + ``update(events)``, after a warm-up."""
+    """Mean (amortised) wall time of one iteration's ``sample(events)`` + ``update(events)``, after a warm-up.
+
+    The mean, not the median: a sampler that does heavy work every few iterations (ALP-GMM's refits)
+    must pay for it here.
+    """
     grid = CommandGrid()
     name, options = parse_sampler(spec)
     curriculum = make_curriculum(name, grid=grid, seed=0, **options)
@@ -85,17 +94,17 @@ def curriculum_seconds(spec: str, num_envs: int, events: int, iterations: int) -
         bins, _ = curriculum.sample(num_envs)
         r_lin, r_ang = learner.run_episodes(bins)
         start = time.perf_counter()
-        new_bins, _ = curriculum.sample(events)
+        curriculum.sample(events)
         curriculum.update(bins[:events], r_lin[:events], r_ang[:events])
         times.append(time.perf_counter() - start)
-    return float(np.median(times))
+    return float(np.mean(times))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--envs", type=int, default=4096)
     parser.add_argument("--steps", type=int, default=24)
-    parser.add_argument("--iterations", type=int, default=10, help="timed curriculum iterations per sampler")
+    parser.add_argument("--iterations", type=int, default=20, help="timed curriculum iterations per sampler")
     parser.add_argument("--ppo-repeats", type=int, default=2)
     parser.add_argument("--quick", action="store_true", help="256 envs, 2 iterations, 1 PPO repeat")
     args = parser.parse_args()
@@ -103,17 +112,24 @@ def main() -> None:
         args.envs, args.iterations, args.ppo_repeats = 256, 2, 1
     steady = max(1, round(args.envs * args.steps / 1000))
     torch.manual_seed(0)
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; {args.envs} envs x {args.steps} steps")
+    print(
+        f"torch {torch.__version__}, {torch.get_num_threads()} threads; {args.envs} envs x {args.steps} steps"
+    )
     ppo = ppo_update_seconds(args.envs, args.steps, (512, 256, 128), args.ppo_repeats)
     print(f"rsl-rl PPO update (MLP 512-256-128, 5 epochs x 4 minibatches): {1000 * ppo:.0f} ms\n")
-    print(f"| sampler | ms / iteration, {args.envs} events | % of PPO update | "
-          f"ms / iteration, {steady} events | % of PPO update |")
+    print(
+        f"| sampler | ms / iteration, {args.envs} events | % of PPO update | "
+        f"ms / iteration, {steady} events | % of PPO update |"
+    )
     print("| --- | --- | --- | --- | --- |")
     for spec in SPECS:
         worst = curriculum_seconds(spec, args.envs, args.envs, args.iterations)
         typical = curriculum_seconds(spec, args.envs, steady, args.iterations)
-        print(f"| `{spec}` | {1000 * worst:.1f} | {100 * worst / ppo:.2f} % | "
-              f"{1000 * typical:.1f} | {100 * typical / ppo:.2f} % |", flush=True)
+        print(
+            f"| `{spec}` | {1000 * worst:.1f} | {100 * worst / ppo:.2f} % | "
+            f"{1000 * typical:.1f} | {100 * typical / ppo:.2f} % |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -9,7 +9,14 @@ from hacl.errors import HaclError
 
 def test_every_sampler_of_the_spec_is_registered():
     assert set(CURRICULA) == {
-        "hacl", "grid_adaptive", "fixed_schedule", "uniform", "ucb", "thompson", "alp_gmm", "self_paced"
+        "hacl",
+        "grid_adaptive",
+        "fixed_schedule",
+        "uniform",
+        "ucb",
+        "thompson",
+        "alp_gmm",
+        "self_paced",
     }
 
 

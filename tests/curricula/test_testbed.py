@@ -50,7 +50,8 @@ def test_surrogate_competence_spreads_only_from_what_is_mastered():
 @pytest.mark.parametrize("name", ALL_SAMPLERS)
 def test_probabilities_stay_finite_and_normalised_for_ten_thousand_updates(name):
     grid = CommandGrid(GridConfig(limits=(3.0, 1.0, 2.0), bins=(6, 4, 5), initial=(1.0, 0.5, 1.0)))
-    options = {"predictor": "gru"} if name == "hacl" else {}
+    # ALP-GMM refits 9 mixtures per fit; fitting every 1000 episodes keeps the test to ~80 fits.
+    options = {"hacl": {"predictor": "gru"}, "alp_gmm": {"fit_every": 1000}}.get(name, {})
     curriculum = make_curriculum(name, grid=grid, seed=0, **options)
     learner = SurrogateLearner(grid, seed=0)
     for step in range(10_000):

@@ -140,13 +140,10 @@ class ALPGMM(Curriculum):
         self.last_utility = state["last_utility"].numpy().copy()
         self.history = state["history"].numpy().copy()
         self.since_fit = int(state["since_fit"])
-        self.gmm_weights, self.gmm_means, self.gmm_covariances = (
-            t.numpy().copy() for t in state["gmm"]
-        )
+        self.gmm_weights, self.gmm_means, self.gmm_covariances = (t.numpy().copy() for t in state["gmm"])
 
     def _stats(self) -> dict[str, float]:
         return {
             "gmm_components": float(len(self.gmm_weights)),
             "mean_alp": float(self.history[:, 3].mean()) if len(self.history) else 0.0,
         }
-

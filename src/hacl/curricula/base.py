@@ -78,7 +78,8 @@ class Curriculum(ABC):
         ang = np.asarray(_numpy(r_ang), dtype=np.float64).reshape(-1)
         if not len(bins) == len(lin) == len(ang):
             raise HaclError(
-                f"curriculum.update: bin_ids, r_lin and r_ang differ in length ({len(bins)}, {len(lin)}, {len(ang)})"
+                f"curriculum.update: bin_ids, r_lin and r_ang differ in length "
+                f"({len(bins)}, {len(lin)}, {len(ang)})"
             )
         if len(bins) and (bins.min() < 0 or bins.max() >= self.grid.num_bins):
             raise HaclError(f"curriculum.update: bin ids must lie in [0, {self.grid.num_bins})")
@@ -92,7 +93,7 @@ class Curriculum(ABC):
         self.num_episodes += len(bins)
 
     def state_dict(self) -> dict[str, Any]:
-        """Everything needed to continue identically: weights, models, optimiser, active box, RNG, counters."""
+        """All a resumed run needs: weights, models, optimiser, active box, RNG, counters."""
         return {
             "format": STATE_FORMAT,
             "name": self.name,
@@ -114,7 +115,7 @@ class Curriculum(ABC):
         self._load_state(state["sampler"])
 
     def stats(self) -> dict[str, float]:
-        """Scalars for logging: active box, entropy of the sampling distribution, counters, and the sampler's own."""
+        """Scalars for logging: active box, entropy of the sampling distribution, counters, sampler's own."""
         p = self.probabilities()
         active = int(self.grid.active_mask(self.half_width).sum())
         out = {f"{axis}_max": float(a) for axis, a in zip(AXES, self.half_width, strict=True)}

@@ -23,7 +23,7 @@ class GridConfig:
     """Command box, cells and active range. Units: m/s for vx and vy, rad/s for wz."""
 
     limits: tuple[float, float, float] = (7.0, 1.0, 4.0)
-    """Half-widths (Vx, Vy, Wz) of the full command box: the paper commands 7 m/s; its Go1 turned at 3.7 rad/s."""
+    """Half-widths (Vx, Vy, Wz) of the full box: the paper commands 7 m/s; its Go1 turned at 3.7 rad/s."""
     bins: tuple[int, int, int] = (20, 10, 20)
     """Cells per axis (paper: 20 x 10 x 20 = 4000)."""
     initial: tuple[float, float, float] = (1.0, 0.5, 1.0)

@@ -82,4 +82,7 @@ class GridAdaptive(Curriculum):
         self._half_width = state["half_width"].numpy().copy()
 
     def _stats(self) -> dict[str, float]:
-        return {"mean_weight": float(self.weights[self.weights > 0].mean()), "weighted_bins": float((self.weights > 0).sum())}
+        return {
+            "mean_weight": float(self.weights[self.weights > 0].mean()),
+            "weighted_bins": float((self.weights > 0).sum()),
+        }

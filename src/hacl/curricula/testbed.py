@@ -57,7 +57,9 @@ class SurrogateLearner:
 
     def neighbourhood_competence(self) -> np.ndarray:
         """Best competence in each bin's 3x3x3 neighbourhood: how learnable the bin is now."""
-        return ndimage.maximum_filter(self.grid.as_volume(self.competence), size=3, mode="nearest").reshape(-1)
+        return ndimage.maximum_filter(self.grid.as_volume(self.competence), size=3, mode="nearest").reshape(
+            -1
+        )
 
     def run_episodes(self, bin_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """One episode per bin id: the rewards they earn, then what the learner takes from them."""
@@ -80,7 +82,7 @@ class SurrogateLearner:
         return float(np.mean(self.competence > threshold))
 
     def mastered_vx(self, threshold: float = 0.8) -> float:
-        """Largest |vx| cell centre, among bins with vy and wz near 0, whose competence beats ``threshold``."""
+        """Largest |vx| cell centre, of bins with vy and wz near 0, whose competence beats ``threshold``."""
         centers = self.grid.centers
         near_zero = (np.abs(centers[:, 1]) <= self.grid.cell_width[1]) & (
             np.abs(centers[:, 2]) <= self.grid.cell_width[2]

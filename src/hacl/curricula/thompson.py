@@ -70,4 +70,7 @@ class Thompson(ExpandingCurriculum):
 
     def _stats(self) -> dict[str, float]:
         seen = self.successes + self.failures
-        return {"visited_bins": float((seen > 0).sum()), "success_rate": float(self.successes.sum() / max(seen.sum(), 1))}
+        return {
+            "visited_bins": float((seen > 0).sum()),
+            "success_rate": float(self.successes.sum() / max(seen.sum(), 1)),
+        }

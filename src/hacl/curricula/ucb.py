@@ -70,4 +70,7 @@ class UCB(ExpandingCurriculum):
         self.counts = state["counts"].numpy().copy()
 
     def _stats(self) -> dict[str, float]:
-        return {"visited_bins": float((self.counts > 0).sum()), "mean_weight": float(self.weights()[self.active].mean())}
+        return {
+            "visited_bins": float((self.counts > 0).sum()),
+            "mean_weight": float(self.weights()[self.active].mean()),
+        }

@@ -28,7 +28,7 @@ from hacl.errors import HaclError
 from hacl.evaluation.statistics import mean_ci
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
 DEFAULT_SAMPLERS = (
     "uniform",
@@ -164,7 +164,8 @@ def _markdown_table(rows: list[dict[str, Any]], config: SurrogateComparisonConfi
     for r in rows:
         lines.append(
             f"| `{r['sampler']}` | {r['n']} | {r['mastered']:.3f} ± {r['mastered_ci']:.3f} | "
-            f"{r['mastered_vx']:.2f} ± {r['mastered_vx_ci']:.2f} | {r['vx_max']:.2f} ± {r['vx_max_ci']:.2f} | "
+            f"{r['mastered_vx']:.2f} ± {r['mastered_vx_ci']:.2f} | "
+            f"{r['vx_max']:.2f} ± {r['vx_max_ci']:.2f} | "
             f"{r['r_lin']:.3f} ± {r['r_lin_ci']:.3f} | {r['ms_per_iteration']:.1f} |"
         )
     return "\n".join(lines) + "\n"
@@ -189,7 +190,9 @@ def _plot(path: Path, runs: dict[str, list[dict[str, np.ndarray]]]) -> None:
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
-    fig.suptitle("Curricula on the SURROGATE test bed (a toy learner, not locomotion); bands: 95 % CI over seeds")
+    fig.suptitle(
+        "Curricula on the SURROGATE test bed (a toy learner, not locomotion); bands: 95 % CI over seeds"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -203,7 +206,9 @@ def _write_outputs(
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    series = {spec: [{k: v.tolist() for k, v in s.items()} for s in seed_runs] for spec, seed_runs in runs.items()}
+    series = {
+        spec: [{k: v.tolist() for k, v in s.items()} for s in seed_runs] for spec, seed_runs in runs.items()
+    }
     (out / "series.json").write_text(json.dumps(series))
     table = _markdown_table(rows, config)
     (out / "table.md").write_text(table)

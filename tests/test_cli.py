@@ -1,0 +1,71 @@
+"""The CLI end to end: the main job's outputs, and one clear line for bad input."""
+
+import json
+import subprocess
+import sys
+
+import torch
+
+from hacl.cli import main
+
+
+def test_testbed_writes_table_plot_report_and_states(tmp_path):
+    out = tmp_path / "tb"
+    code = main(
+        [
+            "testbed",
+            "--out",
+            str(out),
+            "--seeds",
+            "2",
+            "--iterations",
+            "6",
+            "--num-envs",
+            "64",
+            "--samplers",
+            "uniform",
+            "hacl:predictor=lstm",
+        ]
+    )
+    assert code == 0
+    for name in ("report.md", "table.md", "results.csv", "comparison.png", "config.yaml", "series.json"):
+        assert (out / name).stat().st_size > 0
+    table = (out / "table.md").read_text()
+    assert "SURROGATE" in table and "`hacl:predictor=lstm` | 2 |" in table
+    series = json.loads((out / "series.json").read_text())
+    assert len(series["uniform"]) == 2 and len(series["uniform"][0]["mastered"]) == 6
+    state = torch.load(out / "checkpoints" / "hacl-predictor_lstm.pt", weights_only=True)
+    assert state["name"] == "hacl" and state["counters"][0] == 6
+
+
+def _run_cli(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "hacl.cli", *args], capture_output=True, text=True, timeout=120
+    )
+
+
+def test_unknown_curriculum_is_one_line_and_exit_2(tmp_path):
+    result = _run_cli("testbed", "--out", str(tmp_path / "x"), "--samplers", "hcal")
+    assert result.returncode == 2
+    assert result.stderr.strip() == (
+        "hacl: error: unknown curriculum 'hcal' (known: alp_gmm, fixed_schedule, grid_adaptive, hacl, "
+        "self_paced, thompson, ucb, uniform)"
+    )
+    assert not (tmp_path / "x").exists()  # nothing written
+
+
+def test_bad_option_and_impossible_grid_are_one_line(tmp_path):
+    result = _run_cli("testbed", "--out", str(tmp_path / "x"), "--samplers", "hacl:predictor=transformer")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.count("\n") == 1 and "unknown predictor 'transformer'" in result.stderr
+    result = _run_cli("testbed", "--out", str(tmp_path / "x"), "--grid.limits", "0.5", "1", "4")
+    assert result.returncode == 2 and "initial vx half-width 1.0" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_unwritable_output_is_one_line(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    result = _run_cli("testbed", "--out", str(blocker / "sub"), "--samplers", "uniform", "--iterations", "1")
+    assert result.returncode == 2 and result.stderr.startswith("hacl: error: cannot write to")
+    assert blocker.read_text() == "not a folder"
