@@ -24,23 +24,12 @@ from rsl_rl.storage import RolloutStorage
 from tensordict import TensorDict
 
 from hacl.curricula import CommandGrid, make_curriculum
+from hacl.curricula.predictors import PREDICTORS
 from hacl.curricula.testbed import SurrogateLearner
-from hacl.experiments.surrogate import parse_sampler
+from hacl.experiments.surrogate import DEFAULT_SAMPLERS, parse_sampler
 
-SPECS = (
-    "uniform",
-    "fixed_schedule",
-    "grid_adaptive",
-    "ucb",
-    "thompson",
-    "alp_gmm",
-    "self_paced",
-    "hacl:predictor=gru",
-    "hacl:predictor=lstm",
-    "hacl:predictor=rnn",
-    "hacl:predictor=mlp",
-    "hacl:predictor=cnn",
-)
+BASELINES = tuple(spec for spec in DEFAULT_SAMPLERS if not spec.startswith("hacl"))
+SPECS = BASELINES + tuple(f"hacl:predictor={kind}" for kind in PREDICTORS)
 POLICY_OBS, CRITIC_OBS, ACTIONS = 48, 65, 12
 
 
