@@ -39,9 +39,7 @@ def test_testbed_writes_table_plot_report_and_states(tmp_path):
 
 
 def _run_cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "hacl.cli", *args], capture_output=True, text=True, timeout=120
-    )
+    return subprocess.run([sys.executable, "-m", "hacl.cli", *args], capture_output=True, text=True, timeout=120)
 
 
 def test_unknown_curriculum_is_one_line_and_exit_2(tmp_path):

@@ -3,7 +3,7 @@ import pytest
 
 from hacl.curricula import CURRICULA, make_curriculum
 
-ALL_SAMPLERS = sorted(CURRICULA)
+ALL_SAMPLERS = sorted(name for name in CURRICULA if name != "fixed_command")  # a constant, not a sampler
 
 
 def feed(curriculum, iterations: int, num_envs: int, seed: int = 0) -> None:
@@ -13,9 +13,7 @@ def feed(curriculum, iterations: int, num_envs: int, seed: int = 0) -> None:
     for _ in range(iterations):
         bins, commands = curriculum.sample(num_envs)
         difficulty = np.abs(commands) / limits
-        r_lin = np.clip(
-            1.0 - difficulty[:, 0] - 0.5 * difficulty[:, 1] + 0.05 * rng.standard_normal(num_envs), 0, 1
-        )
+        r_lin = np.clip(1.0 - difficulty[:, 0] - 0.5 * difficulty[:, 1] + 0.05 * rng.standard_normal(num_envs), 0, 1)
         r_ang = np.clip(1.0 - difficulty[:, 2] + 0.05 * rng.standard_normal(num_envs), 0, 1)
         curriculum.update(bins, r_lin, r_ang)
 

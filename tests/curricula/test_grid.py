@@ -35,9 +35,7 @@ def test_bin_layout_and_lookup_are_inverse():
     assert np.array_equal(grid.bin_of(grid.centers), np.arange(grid.num_bins))
     # C order: the last axis (wz) varies fastest.
     assert grid.cell_index[1].tolist() == [0, 0, 1]
-    assert grid.bin_of(np.array([[100.0, -100.0, 0.01]]))[0] == np.ravel_multi_index(
-        (19, 0, 10), (20, 10, 20)
-    )
+    assert grid.bin_of(np.array([[100.0, -100.0, 0.01]]))[0] == np.ravel_multi_index((19, 0, 10), (20, 10, 20))
 
 
 def test_commands_lie_in_their_cell_and_the_active_box():

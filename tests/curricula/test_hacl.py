@@ -87,9 +87,7 @@ def test_centered_rule_keeps_the_distribution_shaped():
     for _ in range(40):
         bins, commands = c.sample(256)
         before = c.weights.copy()
-        c.update(
-            bins, np.clip(1 - np.abs(commands[:, 0]) + 0.05 * rng.standard_normal(256), 0, 1), rng.random(256)
-        )
+        c.update(bins, np.clip(1 - np.abs(commands[:, 0]) + 0.05 * rng.standard_normal(256), 0, 1), rng.random(256))
         fell |= bool(np.any(c.weights < before))
     assert fell
     assert c.stats()["entropy_normalised"] < 0.99

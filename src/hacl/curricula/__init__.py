@@ -8,6 +8,7 @@
 
 from hacl.curricula import (  # noqa: F401  (importing a sampler registers it)
     alp_gmm,
+    fixed_command,
     fixed_schedule,
     grid_adaptive,
     hacl,

@@ -78,9 +78,7 @@ class ALPGMM(Curriculum):
         if len(self.gmm_weights) == 0:
             return self._uniform
         density = np.zeros(self.grid.num_bins)
-        for q, mean, cov in zip(
-            self._component_probabilities(), self.gmm_means, self.gmm_covariances, strict=True
-        ):
+        for q, mean, cov in zip(self._component_probabilities(), self.gmm_means, self.gmm_covariances, strict=True):
             density += q * multivariate_normal(mean[:3], cov[:3, :3], allow_singular=True).pdf(self._tasks)
         rf = self.config.random_fraction
         return rf * self._uniform + (1 - rf) * normalise(density, density >= 0)

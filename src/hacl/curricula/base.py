@@ -78,8 +78,7 @@ class Curriculum(ABC):
         ang = np.asarray(_numpy(r_ang), dtype=np.float64).reshape(-1)
         if not len(bins) == len(lin) == len(ang):
             raise HaclError(
-                f"curriculum.update: bin_ids, r_lin and r_ang differ in length "
-                f"({len(bins)}, {len(lin)}, {len(ang)})"
+                f"curriculum.update: bin_ids, r_lin and r_ang differ in length ({len(bins)}, {len(lin)}, {len(ang)})"
             )
         if len(bins) and (bins.min() < 0 or bins.max() >= self.grid.num_bins):
             raise HaclError(f"curriculum.update: bin ids must lie in [0, {self.grid.num_bins})")

@@ -61,9 +61,7 @@ class RangeExpansion:
             if self._counts[axis] >= cfg.min_episodes:
                 mean_lin, mean_ang = self._sums[axis] / self._counts[axis]
                 if mean_lin > cfg.r_lin_threshold and mean_ang > cfg.r_ang_threshold:
-                    self.half_width[axis] = min(
-                        self.half_width[axis] + self.grid.step[axis], self.grid.limits[axis]
-                    )
+                    self.half_width[axis] = min(self.half_width[axis] + self.grid.step[axis], self.grid.limits[axis])
                     grew = True
                 self._sums[axis] = 0.0
                 self._counts[axis] = 0

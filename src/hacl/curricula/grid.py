@@ -81,9 +81,7 @@ class CommandGrid:
         on_edge = (self.cell_high >= a) | (self.cell_low <= -a)  # (N, 3)
         return (on_edge & active[:, None]).T
 
-    def sample_in_cells(
-        self, bin_ids: np.ndarray, half_width: np.ndarray, rng: np.random.Generator
-    ) -> np.ndarray:
+    def sample_in_cells(self, bin_ids: np.ndarray, half_width: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """A command per bin, uniform in ``cell ∩ active box`` (eq. 9). Shape (n, 3), float32."""
         a = np.asarray(half_width)
         low = np.maximum(self.cell_low[bin_ids], -a)

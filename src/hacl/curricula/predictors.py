@@ -31,9 +31,7 @@ class BinHead(nn.Module):
     def __init__(self, num_bins: int, context_dim: int, embed_dim: int, hidden_dim: int) -> None:
         super().__init__()
         self.bin_embedding = nn.Embedding(num_bins, embed_dim)
-        self.mlp = nn.Sequential(
-            nn.Linear(context_dim + embed_dim, hidden_dim), nn.ELU(), nn.Linear(hidden_dim, 2)
-        )
+        self.mlp = nn.Sequential(nn.Linear(context_dim + embed_dim, hidden_dim), nn.ELU(), nn.Linear(hidden_dim, 2))
 
     def forward(self, context: torch.Tensor | None, bins: torch.Tensor) -> torch.Tensor:
         x = self.bin_embedding(bins)
@@ -57,9 +55,7 @@ class RewardPredictor(nn.Module):
     def initial_state(self) -> State:
         return None
 
-    def forward_events(
-        self, bins: torch.Tensor, rewards: torch.Tensor, state: State
-    ) -> tuple[torch.Tensor, State]:
+    def forward_events(self, bins: torch.Tensor, rewards: torch.Tensor, state: State) -> tuple[torch.Tensor, State]:
         """Predictions (T, 2) for a time-ordered event sequence, and the state after its last event."""
         raise NotImplementedError
 
@@ -101,9 +97,7 @@ class RecurrentPredictor(RewardPredictor):
         h = state[0] if isinstance(state, tuple) else state
         return h[-1]
 
-    def forward_events(
-        self, bins: torch.Tensor, rewards: torch.Tensor, state: State
-    ) -> tuple[torch.Tensor, State]:
+    def forward_events(self, bins: torch.Tensor, rewards: torch.Tensor, state: State) -> tuple[torch.Tensor, State]:
         x = self.bin_input(bins) + self.reward_input(rewards)  # (T, H)
         num_events = x.shape[0]
         length = min(self.bptt_length, num_events)
@@ -135,9 +129,7 @@ class MLPPredictor(RewardPredictor):
         super().__init__()
         self.head = BinHead(num_bins, 0, embed_dim, hidden_dim)
 
-    def forward_events(
-        self, bins: torch.Tensor, rewards: torch.Tensor, state: State
-    ) -> tuple[torch.Tensor, State]:
+    def forward_events(self, bins: torch.Tensor, rewards: torch.Tensor, state: State) -> tuple[torch.Tensor, State]:
         return self.head(None, bins), None
 
     def score_all(self, state: State) -> torch.Tensor:
@@ -160,9 +152,7 @@ class CNNPredictor(RewardPredictor):
     def score_all(self, state: State) -> torch.Tensor:
         return torch.sigmoid(self.conv(self.features)).reshape(2, -1).T
 
-    def forward_events(
-        self, bins: torch.Tensor, rewards: torch.Tensor, state: State
-    ) -> tuple[torch.Tensor, State]:
+    def forward_events(self, bins: torch.Tensor, rewards: torch.Tensor, state: State) -> tuple[torch.Tensor, State]:
         return self.score_all(None)[bins], None
 
 

@@ -57,9 +57,7 @@ class SurrogateLearner:
 
     def neighbourhood_competence(self) -> np.ndarray:
         """Best competence in each bin's 3x3x3 neighbourhood: how learnable the bin is now."""
-        return ndimage.maximum_filter(self.grid.as_volume(self.competence), size=3, mode="nearest").reshape(
-            -1
-        )
+        return ndimage.maximum_filter(self.grid.as_volume(self.competence), size=3, mode="nearest").reshape(-1)
 
     def run_episodes(self, bin_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """One episode per bin id: the rewards they earn, then what the learner takes from them."""

@@ -83,9 +83,7 @@ def parse_sampler(spec: str) -> tuple[str, dict[str, Any]]:
     return name, overrides
 
 
-def run_one(
-    spec: str, seed: int, config: SurrogateComparisonConfig
-) -> tuple[dict[str, np.ndarray], float, Any]:
+def run_one(spec: str, seed: int, config: SurrogateComparisonConfig) -> tuple[dict[str, np.ndarray], float, Any]:
     """One sampler, one seed: per-iteration series, seconds per sample+update, and the final curriculum."""
     name, overrides = parse_sampler(spec)
     grid = CommandGrid(config.grid)
@@ -190,9 +188,7 @@ def _plot(path: Path, runs: dict[str, list[dict[str, np.ndarray]]]) -> None:
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
-    fig.suptitle(
-        "Curricula on the SURROGATE test bed (a toy learner, not locomotion); bands: 95 % CI over seeds"
-    )
+    fig.suptitle("Curricula on the SURROGATE test bed (a toy learner, not locomotion); bands: 95 % CI over seeds")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -206,9 +202,7 @@ def _write_outputs(
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    series = {
-        spec: [{k: v.tolist() for k, v in s.items()} for s in seed_runs] for spec, seed_runs in runs.items()
-    }
+    series = {spec: [{k: v.tolist() for k, v in s.items()} for s in seed_runs] for spec, seed_runs in runs.items()}
     (out / "series.json").write_text(json.dumps(series))
     table = _markdown_table(rows, config)
     (out / "table.md").write_text(table)

@@ -1,0 +1,97 @@
+"""Configuration of the locomotion env: frozen dataclasses with the anchors' defaults."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from hacl.envs.randomization import RandomizationConfig
+from hacl.envs.rewards import RewardScales
+from hacl.envs.terrains import TerrainConfig
+from hacl.errors import HaclError
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """MuJoCo solver settings, chosen for speed with sane physics (see docs/environment.md)."""
+
+    cone: Literal["pyramidal", "elliptic"] = "pyramidal"
+    """Friction cone: pyramidal steps about 2x faster than elliptic here."""
+    iterations: int = 20
+    """Constraint solver iterations."""
+    ls_iterations: int = 10
+    """Line-search iterations per solver iteration."""
+    integrator: Literal["implicitfast", "euler"] = "implicitfast"
+    nthread: int = 0
+    """Threads of the batched stepper (0: every core)."""
+
+    def __post_init__(self) -> None:
+        if self.cone not in ("pyramidal", "elliptic"):
+            raise HaclError(f"unknown solver cone '{self.cone}' (known: pyramidal, elliptic)")
+        if self.iterations < 1 or self.ls_iterations < 1 or self.nthread < 0:
+            raise HaclError("solver: iterations and ls_iterations must be >= 1, nthread >= 0")
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    """Uniform observation noise, in observation units before scaling (legged_gym's noise scales)."""
+
+    level: float = 1.0
+    """Multiplier of every scale below (0: no noise)."""
+    gravity: float = 0.05
+    dof_pos: float = 0.01
+    dof_vel: float = 1.5
+    ang_vel: float = 0.2
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """The batched velocity-tracking task (SPEC section 3)."""
+
+    robot: str = "go1"
+    """go1, go2 or mini_cheetah."""
+    robot_xml: Path | None = None
+    """An MJCF of a 12-joint quadruped to use instead of the built robot (joint order FR, FL, RR, RL)."""
+    num_envs: int = 4096
+    sim_dt: float = 0.005
+    """Physics step (s): 5 ms."""
+    decimation: int = 4
+    """Physics steps per policy step: 4 x 5 ms = 50 Hz."""
+    episode_length_s: float = 20.0
+    command_resample_s: float | None = None
+    """Resample commands mid-episode every this many seconds; None: once per episode (the paper's bins)."""
+    action_clip: float = 10.0
+    """Actions are clipped to +-action_clip before scaling."""
+    push_interval_s: float = 15.0
+    """Seconds between pushes of an env (0: no pushes)."""
+    push_velocity: float = 1.0
+    """Largest horizontal velocity change of a push (m/s)."""
+    max_tilt: float = 1.0
+    """Tilt (rad) beyond which an episode ends (tip-over)."""
+    contact_force_threshold: float = 1.0
+    """Trunk or thigh touch force (N) that ends an episode."""
+    history_length: int = 15
+    """Policy observations stacked in the student's history group."""
+    seed: int = 0
+    solver: SolverConfig = field(default_factory=SolverConfig)
+    terrain: TerrainConfig = field(default_factory=TerrainConfig)
+    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
+    rewards: RewardScales = field(default_factory=RewardScales)
+
+    def __post_init__(self) -> None:
+        if self.num_envs < 1:
+            raise HaclError(f"num_envs must be >= 1, got {self.num_envs}")
+        if self.sim_dt <= 0 or self.decimation < 1 or self.episode_length_s <= 0:
+            raise HaclError("sim_dt and episode_length_s must be positive and decimation >= 1")
+        if self.history_length < 1:
+            raise HaclError(f"history_length must be >= 1, got {self.history_length}")
+
+    @property
+    def control_dt(self) -> float:
+        return self.sim_dt * self.decimation
+
+    @property
+    def max_episode_steps(self) -> int:
+        return round(self.episode_length_s / self.control_dt)

@@ -1,0 +1,349 @@
+"""The batched velocity-tracking env: thousands of robots stepped by ``mujoco.batch.Batch``.
+
+One MuJoCo simulation per env, all of one compiled model; per-env physical parameters are per-env model
+fields (``Batch.expand``). Each control step (50 Hz) writes the joint targets of every env, runs
+``decimation`` physics steps of 5 ms on all cores in one call (the PD loop runs inside MuJoCo's
+position servos), then computes observations, rewards and terminations for all envs at once with
+numpy, and resets only the envs that are done.
+
+The curriculum is a side channel: at every reset the env asks it for the commands of the reset envs
+(``curriculum.sample(ids)``), and when an episode ends it hands it that episode's mean ``r_lin`` and
+``r_ang`` for the bin it was given (``curriculum.update``), one event per finished episode.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from hacl.curricula.base import Curriculum
+from hacl.envs import observations as obs_terms
+from hacl.envs import rewards as reward_terms
+from hacl.envs.config import EnvConfig
+from hacl.envs.randomization import PRIVILEGED_PARAMETERS, sample_parameters
+from hacl.envs.terrains import HEIGHTFIELDS, PARKED_DEPTH, add_terrains, terrain_height
+from hacl.robots import LEGS, RobotSpec, get_robot
+from hacl.robots.build import add_robot
+
+BLOWUP_VELOCITY = 1e3  # |qvel| beyond this counts as a blown-up simulation
+NOMINAL_FOOT_DAMPRATIO = 1.0
+SOLREF_TIMECONST = 0.02
+
+
+def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str, str]]:
+    """The env's model: robot, terrains and solver options."""
+    robot = get_robot(config.robot)
+    spec = mujoco.MjSpec()
+    spec.modelname = f"hacl_{robot.name}"
+    add_robot(spec, robot)
+    terrains = add_terrains(spec, config.terrain)
+    solver = config.solver
+    spec.option.timestep = config.sim_dt
+    spec.option.cone = {
+        "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL,
+        "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC,
+    }[solver.cone]
+    spec.option.integrator = {
+        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+        "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    }[solver.integrator]
+    spec.option.iterations = solver.iterations
+    spec.option.ls_iterations = solver.ls_iterations
+    return spec.compile(), robot, terrains
+
+
+@dataclass
+class StepResult:
+    """What one control step returns: numpy arrays, one row per env."""
+
+    observations: dict[str, np.ndarray]
+    rewards: np.ndarray
+    dones: np.ndarray
+    time_outs: np.ndarray
+    log: dict[str, float]
+
+
+class LocomotionEnv:
+    """Velocity tracking for ``num_envs`` robots; numpy in, numpy out (see :mod:`hacl.envs.vec_env`)."""
+
+    def __init__(self, config: EnvConfig, curriculum: Curriculum | None = None) -> None:
+        self.config = config
+        self.curriculum = curriculum
+        self.model, self.robot, terrain_geoms = build_model(config)
+        self.num_envs = n = config.num_envs
+        self.num_actions = 12
+        self.dt = config.control_dt
+        self.max_episode_steps = config.max_episode_steps
+        self.rng = np.random.default_rng(config.seed)
+
+        self.batch = mujoco.batch.Batch(self.model, n, nthread=config.solver.nthread, persistent=True)
+        self.qpos = self.batch.bind("qpos")
+        self.qvel = self.batch.bind("qvel")
+        self.ctrl = self.batch.bind("ctrl")
+
+        model = self.model
+        self.default_pose = np.asarray(self.robot.default_pose)
+        ranges = np.asarray(self.robot.joint_ranges)
+        self.joint_lower, self.joint_upper = ranges[:, 0], ranges[:, 1]
+        self.torque_limits = np.asarray(self.robot.torque_limits)
+        self.trunk_id = model.body("trunk").id
+        self.foot_geoms = np.array([model.geom(f"{leg}_foot").id for leg in LEGS])
+        self.sensor_trunk = model.sensor("trunk_touch").adr[0]
+        self.sensor_thighs = np.array([model.sensor(f"{leg}_thigh_touch").adr[0] for leg in LEGS])
+        self.sensor_feet = np.array([model.sensor(f"{leg}_foot_touch").adr[0] for leg in LEGS])
+        self.nominal_trunk_mass = float(model.body_mass[self.trunk_id])
+        self.nominal_trunk_com = model.body_ipos[self.trunk_id].copy()
+
+        # Per-env model fields.
+        self.geom_friction = self.batch.expand("geom_friction")
+        self.geom_solref = self.batch.expand("geom_solref")
+        self.body_mass = self.batch.expand("body_mass")
+        self.body_ipos = self.batch.expand("body_ipos")
+        self.gainprm = self.batch.expand("actuator_gainprm")
+        self.biasprm = self.batch.expand("actuator_biasprm")
+        geom_pos = self.batch.expand("geom_pos")
+
+        # Terrain of each env: its terrain geom at the origin, every other terrain parked below.
+        kinds = config.terrain.kinds
+        self.env_terrain = np.array([kinds[i % len(kinds)] for i in range(n)])
+        self.terrain_friction = np.where(self.env_terrain == "tile", config.terrain.tile_friction, 1.0)
+        self.on_heightfield = np.isin(self.env_terrain, HEIGHTFIELDS)
+        for kind, name in terrain_geoms.items():
+            geom_pos[self.env_terrain != kind, model.geom(name).id, 2] = -PARKED_DEPTH
+        self.spawn_height = np.zeros(n)
+        for kind in dict.fromkeys(kinds):
+            near = np.stack(np.meshgrid(np.linspace(-0.4, 0.4, 9), np.linspace(-0.4, 0.4, 9)), -1).reshape(-1, 2)
+            self.spawn_height[self.env_terrain == kind] = terrain_height(kind, near, config.terrain).max()
+        self.batch.set_const()
+
+        # Buffers.
+        self.commands = np.zeros((n, 3))
+        self.bins = np.zeros(n, dtype=np.int64)
+        self.parameters = sample_parameters(config.randomization, n, self.rng)
+        self.actions = np.zeros((n, 12))
+        self.last_actions = np.zeros((n, 12))
+        self.last_joint_vel = np.zeros((n, 12))
+        self.latency_steps = max(config.randomization.max_latency_steps, 0) + 1
+        self.action_history = np.zeros((self.latency_steps, n, 12))
+        self.feet_air_time = np.zeros((n, 4))
+        self.episode_step = np.zeros(n, dtype=np.int64)
+        self.episode_r_lin = np.zeros(n)
+        self.episode_r_ang = np.zeros(n)
+        self.episode_return = np.zeros(n)
+        self.step_count = 0
+        self.history = np.zeros((n, config.history_length, obs_terms.POLICY_DIM))
+        self.state = obs_terms.read_state(self.qpos, self.qvel)
+        self.reset_envs(np.arange(n))
+        self.observations = self._observe(fill_history=np.arange(n))
+
+    # ------------------------------------------------------------------ resets
+    def reset_envs(self, ids: np.ndarray) -> None:
+        """Reset these envs: new pose, new randomised parameters, new commands from the curriculum."""
+        if len(ids) == 0:
+            return
+        cfg, m = self.config, len(ids)
+        self.batch.reset(ids, keyframe=0, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        yaw = self.rng.uniform(-np.pi, np.pi, m)
+        self.qpos[ids, 2] = self.robot.standing_height + self.spawn_height[ids] + 0.02
+        self.qpos[ids, 3:7] = np.stack([np.cos(yaw / 2), np.zeros(m), np.zeros(m), np.sin(yaw / 2)], axis=1)
+        self.qpos[ids, 7:] = self.default_pose + self.rng.uniform(-0.1, 0.1, (m, 12))
+        self.qvel[ids, :6] = self.rng.uniform(-0.3, 0.3, (m, 6))
+        self.ctrl[ids] = self.default_pose
+
+        self.parameters[ids] = sample_parameters(cfg.randomization, m, self.rng)
+        self._apply_parameters(ids)
+        self.batch.forward(ids)
+
+        if self.curriculum is not None:
+            bins, commands = self.curriculum.sample(ids)
+        else:
+            bins, commands = np.zeros(m, dtype=np.int64), np.zeros((m, 3))
+        self.bins[ids], self.commands[ids] = bins, commands
+
+        self.actions[ids] = 0.0
+        self.last_actions[ids] = 0.0
+        self.last_joint_vel[ids] = 0.0
+        self.action_history[:, ids] = 0.0
+        self.feet_air_time[ids] = 0.0
+        self.episode_step[ids] = 0
+        self.episode_r_lin[ids] = 0.0
+        self.episode_r_ang[ids] = 0.0
+        self.episode_return[ids] = 0.0
+
+    def _apply_parameters(self, ids: np.ndarray) -> None:
+        """Write the randomised parameters of these envs into their model fields."""
+        p = self.parameters[ids]
+        friction = p[:, 0] * self.terrain_friction[ids]
+        for geom in self.foot_geoms:
+            self.geom_friction[ids, geom, 0] = friction
+            self.geom_solref[ids, geom] = np.stack(
+                [np.full(len(ids), SOLREF_TIMECONST), np.maximum(NOMINAL_FOOT_DAMPRATIO - p[:, 1], 0.1)], axis=1
+            )
+        self.body_mass[ids, self.trunk_id] = self.nominal_trunk_mass + p[:, 2]
+        self.body_ipos[ids, self.trunk_id] = self.nominal_trunk_com + p[:, 3:6]
+        kp = self.robot.kp * p[:, 6] * p[:, 7]
+        kd = self.robot.kd * p[:, 6] * p[:, 8]
+        self.gainprm[ids, :, 0] = kp[:, None]
+        self.biasprm[ids, :, 1] = -kp[:, None]
+        self.biasprm[ids, :, 2] = -kd[:, None]
+        self.batch.set_const(ids)
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, actions: np.ndarray) -> StepResult:
+        """One control step of every env."""
+        cfg, n = self.config, self.num_envs
+        actions = np.asarray(actions, dtype=np.float64).reshape(n, 12)
+        bad_action = ~np.all(np.isfinite(actions), axis=1)
+        actions = np.where(bad_action[:, None], 0.0, np.clip(actions, -cfg.action_clip, cfg.action_clip))
+        self.last_actions = self.actions
+        self.actions = actions
+
+        slot = self.step_count % self.latency_steps
+        self.action_history[slot] = actions
+        delay = self.parameters[:, 9].astype(np.int64)
+        applied = self.action_history[(slot - delay) % self.latency_steps, np.arange(n)]
+        self.ctrl[:] = self.default_pose + self.robot.action_scale * applied
+        self._push()
+        self.batch.step(nstep=cfg.decimation)
+        self.step_count += 1
+        self.episode_step += 1
+
+        blown_up = ~(np.all(np.isfinite(self.qpos), axis=1) & np.all(np.isfinite(self.qvel), axis=1))
+        blown_up |= np.any(np.abs(self.qvel) > BLOWUP_VELOCITY, axis=1)
+        if blown_up.any():  # keep NaN out of every computation below; these envs are reset
+            self.qpos[blown_up] = self.model.key_qpos[0]
+            self.qvel[blown_up] = 0.0
+        self._wrap_heightfield_envs()
+
+        sensordata = self.batch.bind("sensordata")
+        joint_torques = np.nan_to_num(self.batch.bind("actuator_force"))
+        self.state = state = obs_terms.read_state(self.qpos, self.qvel)
+        body_contact = np.concatenate([sensordata[:, [self.sensor_trunk]], sensordata[:, self.sensor_thighs]], axis=1)
+        foot_contact = sensordata[:, self.sensor_feet] > 1.0
+
+        scales, sigma = cfg.rewards, cfg.rewards.tracking_sigma
+        r_lin = reward_terms.tracking_lin_vel(self.commands[:, :2], state.lin_vel[:, :2], sigma)
+        r_ang = reward_terms.tracking_ang_vel(self.commands[:, 2], state.ang_vel[:, 2], sigma)
+        first_contact = (self.feet_air_time > 0) & foot_contact
+        self.feet_air_time += self.dt
+        terms = {
+            "tracking_lin_vel": r_lin,
+            "tracking_ang_vel": r_ang,
+            "lin_vel_z": reward_terms.lin_vel_z(state.lin_vel),
+            "ang_vel_xy": reward_terms.ang_vel_xy(state.ang_vel),
+            "orientation": reward_terms.orientation(state.gravity),
+            "torques": reward_terms.torques(joint_torques),
+            "dof_acc": reward_terms.dof_acc(state.joint_vel, self.last_joint_vel, self.dt),
+            "action_rate": reward_terms.action_rate(self.actions, self.last_actions),
+            "collision": reward_terms.collision(body_contact),
+            "dof_pos_limits": reward_terms.dof_pos_limits(
+                state.joint_pos, self.joint_lower, self.joint_upper, scales.soft_dof_pos_limit
+            ),
+            "feet_air_time": reward_terms.feet_air_time(
+                first_contact, self.feet_air_time, self.commands[:, :2], scales.air_time_target
+            ),
+        }
+        self.feet_air_time *= ~foot_contact
+        rewards = np.zeros(n)
+        log: dict[str, float] = {}
+        for name, value in terms.items():
+            weighted = getattr(scales, name) * value * self.dt
+            rewards += weighted
+            log[f"reward/{name}"] = float(weighted.mean())
+        self.last_joint_vel = state.joint_vel.copy()
+        self.episode_r_lin += r_lin
+        self.episode_r_ang += r_ang
+        self.episode_return += rewards
+
+        fell = np.any(body_contact > cfg.contact_force_threshold, axis=1)
+        tipped = state.gravity[:, 2] > -np.cos(cfg.max_tilt)
+        time_outs = self.episode_step >= self.max_episode_steps
+        terminated = fell | tipped | bad_action | blown_up
+        dones = terminated | time_outs
+        rewards[bad_action | blown_up] = 0.0
+
+        done_ids = np.flatnonzero(dones)
+        log |= self._finish_episodes(done_ids)
+        log |= {
+            "env/fell": float(fell.sum()),
+            "env/tipped": float(tipped.sum()),
+            "env/time_outs": float(time_outs.sum()),
+            "env/nan_actions": float(bad_action.sum()),
+            "env/blown_up": float(blown_up.sum()),
+        }
+        self.reset_envs(done_ids)
+        if cfg.command_resample_s is not None:
+            self._resample_commands()
+        self.observations = self._observe(fill_history=done_ids)
+        return StepResult(self.observations, rewards, dones, time_outs & ~terminated, log)
+
+    def _finish_episodes(self, ids: np.ndarray) -> dict[str, float]:
+        """Hand the curriculum one event per finished episode; episode statistics for the log."""
+        if len(ids) == 0:
+            return {}
+        steps = np.maximum(self.episode_step[ids], 1)
+        mean_lin = self.episode_r_lin[ids] / steps
+        mean_ang = self.episode_r_ang[ids] / steps
+        if self.curriculum is not None:
+            self.curriculum.update(self.bins[ids], mean_lin, mean_ang)
+        return {
+            "episode/r_lin": float(mean_lin.mean()),
+            "episode/r_ang": float(mean_ang.mean()),
+            "episode/length_s": float(steps.mean() * self.dt),
+            "episode/return": float(self.episode_return[ids].mean()),
+            "episode/count": float(len(ids)),
+        }
+
+    def _resample_commands(self) -> None:
+        """Mid-episode resampling: the finished command segment is an event of its own."""
+        every = round(self.config.command_resample_s / self.dt)
+        ids = np.flatnonzero((self.episode_step > 0) & (self.episode_step % every == 0))
+        if len(ids) == 0 or self.curriculum is None:
+            return
+        steps = every
+        self.curriculum.update(self.bins[ids], self.episode_r_lin[ids] / steps, self.episode_r_ang[ids] / steps)
+        self.episode_r_lin[ids] = 0.0
+        self.episode_r_ang[ids] = 0.0
+        self.bins[ids], self.commands[ids] = self.curriculum.sample(ids)
+
+    def _push(self) -> None:
+        cfg = self.config
+        if cfg.push_interval_s <= 0 or not cfg.randomization.enabled:
+            return
+        every = max(1, round(cfg.push_interval_s / self.dt))
+        if self.step_count > 0 and self.step_count % every == 0:
+            self.qvel[:, :2] += self.rng.uniform(-cfg.push_velocity, cfg.push_velocity, (self.num_envs, 2))
+
+    def _wrap_heightfield_envs(self) -> None:
+        """Shift envs that walked off a periodic heightfield back by one period."""
+        if not self.on_heightfield.any():
+            return
+        period = 2.0 * self.config.terrain.size
+        for axis in (0, 1):
+            coord = self.qpos[:, axis]
+            far = self.on_heightfield & (np.abs(coord) > 0.5 * period)
+            self.qpos[far, axis] -= np.sign(coord[far]) * period
+
+    def _observe(self, fill_history: np.ndarray) -> dict[str, np.ndarray]:
+        noise = obs_terms.noise_vector(self.config.noise)
+        policy_clean = obs_terms.policy_observation(self.state, self.commands, self.default_pose, self.actions)
+        policy = policy_clean + noise * self.rng.uniform(-1.0, 1.0, policy_clean.shape)
+        self.history[:, :-1] = self.history[:, 1:]
+        self.history[:, -1] = policy
+        if len(fill_history):
+            self.history[fill_history] = policy[fill_history, None, :]
+        privileged = np.concatenate(
+            [policy_clean, obs_terms.LIN_VEL_SCALE * self.state.lin_vel, self.parameters], axis=1
+        )
+        return {
+            "policy": policy.astype(np.float32),
+            "privileged": privileged.astype(np.float32),
+            "history": self.history.reshape(self.num_envs, -1).astype(np.float32),
+        }
+
+    @property
+    def privileged_names(self) -> tuple[str, ...]:
+        return (*obs_terms.POLICY_NAMES, "lin_vel_x", "lin_vel_y", "lin_vel_z", *PRIVILEGED_PARAMETERS)

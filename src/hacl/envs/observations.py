@@ -1,0 +1,101 @@
+"""Observation terms: the robot's state in its body frame, and the policy's proprioceptive vector.
+
+The policy sees (45 values, legged_gym order and scales): projected gravity (3), commands scaled by
+(2, 2, 0.25) (3), joint positions minus the default pose (12), joint velocities x 0.05 (12), the last
+actions (12), base angular velocity x 0.25 (3). No base linear velocity: that is privileged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hacl.envs.config import NoiseConfig
+
+COMMAND_SCALE = np.array([2.0, 2.0, 0.25])
+LIN_VEL_SCALE = 2.0
+ANG_VEL_SCALE = 0.25
+DOF_VEL_SCALE = 0.05
+POLICY_NAMES = (
+    *(f"gravity_{a}" for a in "xyz"),
+    "command_vx",
+    "command_vy",
+    "command_wz",
+    *(f"dof_pos_{i}" for i in range(12)),
+    *(f"dof_vel_{i}" for i in range(12)),
+    *(f"last_action_{i}" for i in range(12)),
+    *(f"ang_vel_{a}" for a in "xyz"),
+)
+POLICY_DIM = len(POLICY_NAMES)
+
+
+@dataclass
+class RobotState:
+    """Per-env state in the body frame (x forward, y left, z up)."""
+
+    lin_vel: np.ndarray
+    """(n, 3) base linear velocity."""
+    ang_vel: np.ndarray
+    """(n, 3) base angular velocity."""
+    gravity: np.ndarray
+    """(n, 3) unit gravity vector: (0, 0, -1) when level."""
+    joint_pos: np.ndarray
+    joint_vel: np.ndarray
+
+
+def rotation_matrices(quat: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) body-to-world rotations from (n, 4) unit quaternions (w, x, y, z)."""
+    w, x, y, z = (quat[:, i] for i in range(4))
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=1),
+        ],
+        axis=1,
+    )
+
+
+def read_state(qpos: np.ndarray, qvel: np.ndarray) -> RobotState:
+    """Body-frame state from a free-joint robot's qpos (n, 19) and qvel (n, 18)."""
+    quat = qpos[:, 3:7] / np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
+    rot = rotation_matrices(quat)
+    return RobotState(
+        lin_vel=np.einsum("nji,nj->ni", rot, qvel[:, 0:3]),  # R^T v: the free joint's velocity is in world axes
+        ang_vel=qvel[:, 3:6].copy(),  # a free joint's angular velocity is already in the body frame
+        gravity=-rot[:, 2, :],  # R^T (0, 0, -1)
+        joint_pos=qpos[:, 7:19].copy(),
+        joint_vel=qvel[:, 6:18].copy(),
+    )
+
+
+def policy_observation(
+    state: RobotState, commands: np.ndarray, default_pose: np.ndarray, last_actions: np.ndarray
+) -> np.ndarray:
+    """The 45-value proprioceptive observation, noise-free."""
+    return np.concatenate(
+        [
+            state.gravity,
+            commands * COMMAND_SCALE,
+            state.joint_pos - default_pose,
+            state.joint_vel * DOF_VEL_SCALE,
+            last_actions,
+            state.ang_vel * ANG_VEL_SCALE,
+        ],
+        axis=1,
+    )
+
+
+def noise_vector(noise: NoiseConfig) -> np.ndarray:
+    """Half-width of the uniform noise on each of the 45 policy values (after scaling)."""
+    return noise.level * np.concatenate(
+        [
+            np.full(3, noise.gravity),
+            np.zeros(3),
+            np.full(12, noise.dof_pos),
+            np.full(12, noise.dof_vel * DOF_VEL_SCALE),
+            np.zeros(12),
+            np.full(3, noise.ang_vel * ANG_VEL_SCALE),
+        ]
+    )

@@ -1,0 +1,87 @@
+"""Domain randomisation: per-env physical parameters drawn from ranges at every reset.
+
+Each parameter is written into a per-env model field of the batch (``Batch.expand``) so that it really
+reaches the physics, and the same values form the privileged observation of the teacher:
+
+| parameter        | model field                                    | default range (walk-these-ways-like) |
+| ---------------- | ---------------------------------------------- | ------------------------------------ |
+| friction         | feet ``geom_friction`` (x terrain factor)      | 0.5 .. 1.25                          |
+| restitution      | feet ``geom_solref`` damping ratio = 1 - e      | 0 .. 0.5                             |
+| added mass       | trunk ``body_mass``                            | -1 .. 3 kg                           |
+| COM offset       | trunk ``body_ipos``                            | +-0.05 m per axis                    |
+| motor strength   | ``actuator_gainprm`` / ``biasprm`` scale        | 0.9 .. 1.1                           |
+| Kp, Kd factors   | ``actuator_gainprm`` / ``biasprm``             | 0.9 .. 1.1 each                      |
+| action latency   | control steps the targets are held back        | 0 .. 1                               |
+
+MuJoCo has no restitution coefficient: a soft contact's bounce comes from its damping ratio, so
+restitution ``e`` is mapped to the ratio ``1 - e`` (floored at 0.1). Observation noise and pushes are
+in the env config. With ``enabled=False`` every env gets the nominal values (the range midpoints for
+nothing: friction 1, restitution 0, no added mass, no offsets, factors 1, latency 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hacl.errors import HaclError
+
+PRIVILEGED_PARAMETERS = (
+    "friction",
+    "restitution",
+    "added_mass",
+    "com_x",
+    "com_y",
+    "com_z",
+    "motor_strength",
+    "kp_factor",
+    "kd_factor",
+    "latency",
+)
+
+
+@dataclass(frozen=True)
+class RandomizationConfig:
+    enabled: bool = True
+    friction: tuple[float, float] = (0.5, 1.25)
+    restitution: tuple[float, float] = (0.0, 0.5)
+    added_mass: tuple[float, float] = (-1.0, 3.0)
+    """kg added to the trunk."""
+    com_offset: float = 0.05
+    """Largest shift of the trunk's COM per axis (m)."""
+    motor_strength: tuple[float, float] = (0.9, 1.1)
+    kp_factor: tuple[float, float] = (0.9, 1.1)
+    kd_factor: tuple[float, float] = (0.9, 1.1)
+    max_latency_steps: int = 1
+    """Largest action delay, in control steps (20 ms each)."""
+
+    def __post_init__(self) -> None:
+        for name in ("friction", "restitution", "added_mass", "motor_strength", "kp_factor", "kd_factor"):
+            low, high = getattr(self, name)
+            if low > high:
+                raise HaclError(f"randomization.{name}: low {low} exceeds high {high}")
+        if self.friction[0] <= 0 or self.motor_strength[0] <= 0 or self.kp_factor[0] <= 0:
+            raise HaclError("randomization: friction, motor_strength and kp_factor must stay positive")
+        if not self.restitution[0] >= 0 and self.restitution[1] <= 1:
+            raise HaclError("randomization.restitution must lie in [0, 1]")
+        if self.max_latency_steps < 0 or self.com_offset < 0:
+            raise HaclError("randomization: max_latency_steps and com_offset must be >= 0")
+
+
+def sample_parameters(config: RandomizationConfig, n: int, rng: np.random.Generator) -> np.ndarray:
+    """(n, len(PRIVILEGED_PARAMETERS)) parameter values, in that column order."""
+    out = np.zeros((n, len(PRIVILEGED_PARAMETERS)))
+    if not config.enabled:
+        out[:, 0] = 1.0
+        out[:, 6:9] = 1.0
+        return out
+    out[:, 0] = rng.uniform(*config.friction, n)
+    out[:, 1] = rng.uniform(*config.restitution, n)
+    out[:, 2] = rng.uniform(*config.added_mass, n)
+    out[:, 3:6] = rng.uniform(-config.com_offset, config.com_offset, (n, 3))
+    out[:, 6] = rng.uniform(*config.motor_strength, n)
+    out[:, 7] = rng.uniform(*config.kp_factor, n)
+    out[:, 8] = rng.uniform(*config.kd_factor, n)
+    out[:, 9] = rng.integers(0, config.max_latency_steps + 1, n)
+    return out

@@ -1,0 +1,91 @@
+"""Reward terms as small pure functions of batched arrays (one value per env).
+
+Terms and scales follow legged_gym and walk-these-ways (SPEC section 3). Each term returns its raw
+value; the env multiplies it by its scale and by the control period ``dt`` (as legged_gym does) and
+sums. Penalties return non-negative values and get negative scales.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class RewardScales:
+    """Scales of the reward terms (legged_gym / walk-these-ways defaults); 0 switches a term off."""
+
+    tracking_lin_vel: float = 1.0
+    tracking_ang_vel: float = 0.5
+    lin_vel_z: float = -2.0
+    ang_vel_xy: float = -0.05
+    orientation: float = -5.0
+    torques: float = -1e-4
+    dof_acc: float = -2.5e-7
+    action_rate: float = -0.01
+    collision: float = -1.0
+    dof_pos_limits: float = -10.0
+    feet_air_time: float = 1.0
+    tracking_sigma: float = 0.25
+    """sigma of the tracking kernels exp(-error^2 / sigma) (SPEC: 0.25)."""
+    air_time_target: float = 0.5
+    """Air time (s) that the feet_air_time term rewards beyond (legged_gym: 0.5)."""
+    soft_dof_pos_limit: float = 0.9
+    """Share of each joint's range inside which dof_pos_limits does not penalise (legged_gym: 0.9)."""
+
+
+def tracking_lin_vel(command_xy: np.ndarray, base_lin_vel_xy: np.ndarray, sigma: float) -> np.ndarray:
+    """``exp(-|v_cmd_xy - v_xy|^2 / sigma)``, in the body frame: the ``r_lin`` of the curriculum."""
+    return np.exp(-np.sum((command_xy - base_lin_vel_xy) ** 2, axis=1) / sigma)
+
+
+def tracking_ang_vel(command_wz: np.ndarray, base_ang_vel_z: np.ndarray, sigma: float) -> np.ndarray:
+    """``exp(-(w_cmd - w_z)^2 / sigma)``: the ``r_ang`` of the curriculum."""
+    return np.exp(-((command_wz - base_ang_vel_z) ** 2) / sigma)
+
+
+def lin_vel_z(base_lin_vel: np.ndarray) -> np.ndarray:
+    """Vertical base velocity squared."""
+    return base_lin_vel[:, 2] ** 2
+
+
+def ang_vel_xy(base_ang_vel: np.ndarray) -> np.ndarray:
+    """Roll and pitch rates squared."""
+    return np.sum(base_ang_vel[:, :2] ** 2, axis=1)
+
+
+def orientation(projected_gravity: np.ndarray) -> np.ndarray:
+    """Tilt: the horizontal part of gravity in the body frame, squared (0 when level)."""
+    return np.sum(projected_gravity[:, :2] ** 2, axis=1)
+
+
+def torques(joint_torques: np.ndarray) -> np.ndarray:
+    return np.sum(joint_torques**2, axis=1)
+
+
+def dof_acc(joint_vel: np.ndarray, last_joint_vel: np.ndarray, dt: float) -> np.ndarray:
+    return np.sum(((joint_vel - last_joint_vel) / dt) ** 2, axis=1)
+
+
+def action_rate(action: np.ndarray, last_action: np.ndarray) -> np.ndarray:
+    return np.sum((action - last_action) ** 2, axis=1)
+
+
+def collision(body_contact_forces: np.ndarray, threshold: float = 0.1) -> np.ndarray:
+    """Number of non-foot bodies (trunk, thighs) touching the ground."""
+    return np.sum(body_contact_forces > threshold, axis=1).astype(np.float64)
+
+
+def dof_pos_limits(joint_pos: np.ndarray, lower: np.ndarray, upper: np.ndarray, soft: float) -> np.ndarray:
+    """How far joints go past the soft limits (the middle ``soft`` share of each range)."""
+    middle, half = 0.5 * (lower + upper), 0.5 * (upper - lower) * soft
+    below = np.clip((middle - half) - joint_pos, 0.0, None)
+    above = np.clip(joint_pos - (middle + half), 0.0, None)
+    return np.sum(below + above, axis=1)
+
+
+def feet_air_time(first_contact: np.ndarray, air_time: np.ndarray, command_xy: np.ndarray, target: float) -> np.ndarray:
+    """legged_gym's air-time term: at touch-down, reward ``air_time - target``; nothing when standing still."""
+    reward = np.sum((air_time - target) * first_contact, axis=1)
+    return reward * (np.linalg.norm(command_xy, axis=1) > 0.1)

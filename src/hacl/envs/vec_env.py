@@ -1,0 +1,48 @@
+"""The rsl-rl ``VecEnv`` view of :class:`LocomotionEnv`: torch tensors and a ``TensorDict`` of groups.
+
+Observation groups: ``policy`` (proprioception with noise), ``privileged`` (the clean policy
+observation, true base velocity and every randomised parameter) and ``history`` (the last
+``history_length`` policy observations, for the student).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+from hacl.curricula.base import Curriculum
+from hacl.envs.config import EnvConfig
+from hacl.envs.locomotion import LocomotionEnv
+
+
+class HaclVecEnv(VecEnv):
+    """rsl-rl adapter; the physics and the curriculum stay in numpy on the CPU."""
+
+    def __init__(self, config: EnvConfig, curriculum: Curriculum | None = None, device: str = "cpu") -> None:
+        self.env = LocomotionEnv(config, curriculum)
+        self.cfg = config
+        self.num_envs = config.num_envs
+        self.num_actions = self.env.num_actions
+        self.max_episode_length = self.env.max_episode_steps
+        self.device = device
+        self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long)
+
+    def _tensordict(self, observations: dict[str, np.ndarray]) -> TensorDict:
+        return TensorDict(
+            {k: torch.from_numpy(v).to(self.device) for k, v in observations.items()},
+            batch_size=[self.num_envs],
+            device=self.device,
+        )
+
+    def get_observations(self) -> TensorDict:
+        return self._tensordict(self.env.observations)
+
+    def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        result = self.env.step(actions.detach().cpu().numpy())
+        self.episode_length_buf = torch.from_numpy(self.env.episode_step.copy())
+        extras = {"time_outs": torch.from_numpy(result.time_outs).to(self.device), "log": result.log}
+        rewards = torch.from_numpy(result.rewards.astype(np.float32)).to(self.device)
+        dones = torch.from_numpy(result.dones).to(self.device, dtype=torch.long)
+        return self._tensordict(result.observations), rewards, dones, extras

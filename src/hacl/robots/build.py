@@ -1,0 +1,158 @@
+"""RobotSpec -> mujoco.MjSpec: a floating trunk, 12 hinge joints, primitive geoms and PD actuators.
+
+Bodies: ``trunk`` (free joint ``root``, collision box, IMU site) and per leg ``<leg>_hip``,
+``<leg>_thigh``, ``<leg>_calf``. Collision geoms are the trunk box, a capsule per thigh and a sphere per
+foot; the calves are drawn but do not collide (they rarely touch the ground before a thigh does, and
+every geom pair costs physics time). Robot geoms never collide with each other.
+
+Actuators are MuJoCo position servos, ``tau = kp (q_target - q) - kd qdot`` clipped to the joint's
+torque limit, so the PD loop runs inside MuJoCo at every 5 ms physics step while the policy sets the
+targets at 50 Hz. Touch sensors on sites around each foot, each thigh and the trunk report normal
+contact force: feet for air time, thighs and trunk for termination.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from hacl.robots.spec import JOINTS_PER_LEG, LEGS, Inertial, RobotSpec
+
+ROBOT_CONTYPE, ROBOT_CONAFFINITY = 0, 1  # robot geoms touch the world, never each other
+SENSOR_MARGIN = 0.01  # touch sites are this much larger than the geoms they watch (m)
+
+
+def _set_inertial(body: mujoco.MjsBody, inertial: Inertial) -> None:
+    body.mass = inertial.mass
+    body.ipos = inertial.com
+    if inertial.diaginertia is not None:
+        body.inertia = inertial.diaginertia
+        body.iquat = inertial.inertia_quat
+    else:
+        body.fullinertia = inertial.fullinertia
+    body.explicitinertial = True
+
+
+def _add_geom(body: mujoco.MjsBody, collide: bool, **kwargs) -> mujoco.MjsGeom:
+    geom = body.add_geom(**kwargs)
+    geom.contype = ROBOT_CONTYPE if collide else 0
+    geom.conaffinity = ROBOT_CONAFFINITY if collide else 0
+    return geom
+
+
+def add_robot(spec: mujoco.MjSpec, robot: RobotSpec, foot_friction: float = 1.0) -> None:
+    """Add the robot's bodies, actuators and sensors to ``spec``'s world body."""
+    spec.compiler.degree = False  # every angle in hacl is in radians
+    if robot.balance_inertia:
+        spec.compiler.balanceinertia = True
+    trunk = spec.worldbody.add_body(name="trunk", pos=(0.0, 0.0, robot.standing_height))
+    trunk.add_freejoint(name="root")
+    _set_inertial(trunk, robot.trunk)
+    _add_geom(
+        trunk,
+        True,
+        name="trunk",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=robot.trunk_box,
+        rgba=(0.2, 0.2, 0.25, 1),
+    )
+    trunk.add_site(name="imu", pos=(0, 0, 0))
+    trunk.add_site(
+        name="trunk_touch",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=np.add(robot.trunk_box, SENSOR_MARGIN),
+        group=4,
+    )
+    for leg_name, leg in zip(LEGS, robot.legs, strict=True):
+        hip = trunk.add_body(name=f"{leg_name}_hip", pos=leg.hip_pos)
+        _set_inertial(hip, leg.hip)
+        thigh = hip.add_body(name=f"{leg_name}_thigh", pos=leg.thigh_pos)
+        _set_inertial(thigh, leg.thigh)
+        calf = thigh.add_body(name=f"{leg_name}_calf", pos=leg.calf_pos)
+        _set_inertial(calf, leg.calf)
+        for body, joint in zip((hip, thigh, calf), leg.joints, strict=True):
+            body.add_joint(
+                name=joint.name,
+                type=mujoco.mjtJoint.mjJNT_HINGE,
+                axis=joint.axis,
+                range=joint.range,
+                limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+                damping=joint.damping,
+                armature=joint.armature,
+                frictionloss=joint.frictionloss,
+            )
+        _add_geom(
+            hip,
+            False,
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=(0.04, 0.02, 0),
+            quat=(0.7071068, 0.7071068, 0, 0),
+            pos=leg.thigh_pos,
+            rgba=(0.3, 0.3, 0.35, 1),
+        )
+        thigh_fromto = (0, 0, 0, *leg.calf_pos)
+        _add_geom(
+            thigh,
+            True,
+            name=f"{leg_name}_thigh",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            size=(robot.thigh_radius, 0, 0),
+            fromto=thigh_fromto,
+            rgba=(0.35, 0.35, 0.4, 1),
+        )
+        thigh.add_site(
+            name=f"{leg_name}_thigh_touch",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            size=(robot.thigh_radius + SENSOR_MARGIN, 0, 0),
+            fromto=thigh_fromto,
+            group=4,
+        )
+        _add_geom(
+            calf,
+            False,
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            size=(robot.calf_radius, 0, 0),
+            fromto=(0, 0, 0, *leg.foot_pos),
+            rgba=(0.5, 0.5, 0.55, 1),
+        )
+        foot = _add_geom(
+            calf,
+            True,
+            name=f"{leg_name}_foot",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=(robot.foot_radius, 0, 0),
+            pos=leg.foot_pos,
+            rgba=(0.1, 0.1, 0.1, 1),
+        )
+        foot.friction = (foot_friction, 0.005, 0.0001)
+        calf.add_site(
+            name=f"{leg_name}_foot_touch",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=(robot.foot_radius + SENSOR_MARGIN, 0, 0),
+            pos=leg.foot_pos,
+            group=4,
+        )
+    for leg_name, leg in zip(LEGS, robot.legs, strict=True):
+        for part, joint in zip(JOINTS_PER_LEG, leg.joints, strict=True):
+            actuator = spec.add_actuator(name=f"{leg_name}_{part}", target=joint.name)
+            actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
+            actuator.set_to_position(kp=robot.kp, kv=robot.kd)
+            actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            actuator.forcerange = (-joint.torque_limit, joint.torque_limit)
+    for site in (
+        "trunk_touch",
+        *(f"{leg}_thigh_touch" for leg in LEGS),
+        *(f"{leg}_foot_touch" for leg in LEGS),
+    ):
+        spec.add_sensor(name=site, type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
+    home = spec.add_key(name="home")
+    home.qpos = [0.0, 0.0, robot.standing_height, 1.0, 0.0, 0.0, 0.0, *robot.default_pose]
+    home.ctrl = list(robot.default_pose)
+
+
+def robot_spec(robot: RobotSpec) -> mujoco.MjSpec:
+    """A spec holding only the robot (no ground): for inspection and tests of the build itself."""
+    spec = mujoco.MjSpec()
+    spec.modelname = robot.name
+    add_robot(spec, robot)
+    return spec

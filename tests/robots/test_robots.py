@@ -1,0 +1,68 @@
+"""The built robots match their parameter files, stand in their default pose and survive a drop."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from hacl.envs.config import EnvConfig
+from hacl.envs.locomotion import build_model
+from hacl.errors import HaclError
+from hacl.robots import JOINTS_PER_LEG, LEGS, ROBOTS, get_robot
+from hacl.robots.build import robot_spec
+
+NAMES = sorted(ROBOTS)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_model_matches_the_parameter_file(name):
+    robot = ROBOTS[name]
+    model = robot_spec(robot).compile()
+    assert model.body_subtreemass[model.body("trunk").id] == pytest.approx(robot.total_mass, rel=1e-6)
+    assert model.nu == 12 and model.nq == 19 and model.nv == 18
+    hinge_names = [model.joint(i).name for i in range(1, model.njnt)]
+    assert hinge_names == [f"{leg}_{part}_joint" for leg in LEGS for part in JOINTS_PER_LEG]
+    assert tuple(hinge_names) == robot.joint_names
+    np.testing.assert_allclose(model.jnt_range[1:], robot.joint_ranges)
+    np.testing.assert_allclose(model.actuator_forcerange[:, 1], robot.torque_limits)
+    np.testing.assert_allclose(model.actuator_forcerange[:, 0], -np.asarray(robot.torque_limits))
+    assert [model.actuator(i).trnid[0] for i in range(12)] == list(range(1, 13))  # actuator k drives joint k
+
+
+def _standing_model(name, z_offset=0.0):
+    model, robot, _ = build_model(EnvConfig(robot=name, num_envs=1))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    data.qpos[2] += z_offset
+    return model, robot, data
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_robot_stands_in_its_default_pose(name):
+    model, robot, data = _standing_model(name)
+    feet = {model.geom(f"{leg}_foot").id for leg in LEGS}
+    floor = model.geom("terrain_flat").id
+    lowest = np.inf
+    for _ in range(round(5.0 / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+        lowest = min(lowest, data.qpos[2])
+        for contact in data.contact[: data.ncon]:
+            pair = {int(contact.geom1), int(contact.geom2)}
+            assert floor in pair and pair - {floor} <= feet, "something other than a foot touched the ground"
+    tilt = np.degrees(np.arccos(np.clip(data.xmat[model.body("trunk").id][8], -1, 1)))
+    assert lowest > 0.8 * robot.standing_height
+    assert tilt < 10.0
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_robot_dropped_from_30cm_settles_without_nan(name):
+    model, robot, data = _standing_model(name, z_offset=0.3)
+    for _ in range(round(3.0 / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+        assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
+    assert np.abs(data.qvel).max() < 0.5  # it came to rest
+    assert data.qpos[2] > 0.5 * robot.standing_height
+
+
+def test_unknown_robot_is_one_clear_error():
+    with pytest.raises(HaclError, match="unknown robot 'go3' \\(known: go1, go2, mini_cheetah\\)"):
+        get_robot("go3")
