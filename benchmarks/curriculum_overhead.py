@@ -101,9 +101,7 @@ def main() -> None:
         args.envs, args.iterations, args.ppo_repeats = 256, 2, 1
     steady = max(1, round(args.envs * args.steps / 1000))
     torch.manual_seed(0)
-    print(
-        f"torch {torch.__version__}, {torch.get_num_threads()} threads; {args.envs} envs x {args.steps} steps"
-    )
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; {args.envs} envs x {args.steps} steps")
     ppo = ppo_update_seconds(args.envs, args.steps, (512, 256, 128), args.ppo_repeats)
     print(f"rsl-rl PPO update (MLP 512-256-128, 5 epochs x 4 minibatches): {1000 * ppo:.0f} ms\n")
     print(

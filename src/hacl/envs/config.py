@@ -61,6 +61,8 @@ class EnvConfig:
     episode_length_s: float = 20.0
     command_resample_s: float | None = None
     """Resample commands mid-episode every this many seconds; None: once per episode (the paper's bins)."""
+    stagger_episodes: bool = True
+    """Start the envs at random points of their first episode, so that resets spread out (legged_gym)."""
     action_clip: float = 10.0
     """Actions are clipped to +-action_clip before scaling."""
     push_interval_s: float = 15.0

@@ -13,6 +13,8 @@ The curriculum is a side channel: at every reset the env asks it for the command
 
 from __future__ import annotations
 
+import time
+from collections import defaultdict
 from dataclasses import dataclass
 
 import mujoco
@@ -83,6 +85,7 @@ class LocomotionEnv:
         self.qpos = self.batch.bind("qpos")
         self.qvel = self.batch.bind("qvel")
         self.ctrl = self.batch.bind("ctrl")
+        self.sim_time = self.batch.bind("time")
 
         model = self.model
         self.default_pose = np.asarray(self.robot.default_pose)
@@ -130,13 +133,20 @@ class LocomotionEnv:
         self.action_history = np.zeros((self.latency_steps, n, 12))
         self.feet_air_time = np.zeros((n, 4))
         self.episode_step = np.zeros(n, dtype=np.int64)
+        """Control steps into the episode (for the time limit; staggered at start)."""
+        self.steps_run = np.zeros(n, dtype=np.int64)
+        """Control steps actually run since the last reset (for episode means)."""
         self.episode_r_lin = np.zeros(n)
         self.episode_r_ang = np.zeros(n)
         self.episode_return = np.zeros(n)
         self.step_count = 0
+        self.timings: dict[str, float] = defaultdict(float)
+        """Seconds spent per part of ``step`` since construction (physics, rewards, reset, observe)."""
         self.history = np.zeros((n, config.history_length, obs_terms.POLICY_DIM))
         self.state = obs_terms.read_state(self.qpos, self.qvel)
         self.reset_envs(np.arange(n))
+        if config.stagger_episodes:
+            self.episode_step[:] = self.rng.integers(0, self.max_episode_steps, n)
         self.observations = self._observe(fill_history=np.arange(n))
 
     # ------------------------------------------------------------------ resets
@@ -169,6 +179,7 @@ class LocomotionEnv:
         self.action_history[:, ids] = 0.0
         self.feet_air_time[ids] = 0.0
         self.episode_step[ids] = 0
+        self.steps_run[ids] = 0
         self.episode_r_lin[ids] = 0.0
         self.episode_r_ang[ids] = 0.0
         self.episode_return[ids] = 0.0
@@ -207,11 +218,22 @@ class LocomotionEnv:
         applied = self.action_history[(slot - delay) % self.latency_steps, np.arange(n)]
         self.ctrl[:] = self.default_pose + self.robot.action_scale * applied
         self._push()
-        self.batch.step(nstep=cfg.decimation)
+        start = time.perf_counter()
+        expected_time = self.sim_time + cfg.decimation * cfg.sim_dt - 1e-9
+        failed = np.zeros(n, dtype=bool)
+        try:
+            self.batch.step(nstep=cfg.decimation)
+        except mujoco.batch.SimulationError as err:  # those sims kept their state; the others stepped
+            failed[err.ids] = True
+        self.timings["physics"] += (now := time.perf_counter()) - start
+        start = now
         self.step_count += 1
         self.episode_step += 1
+        self.steps_run += 1
 
-        blown_up = ~(np.all(np.isfinite(self.qpos), axis=1) & np.all(np.isfinite(self.qvel), axis=1))
+        # MuJoCo resets a simulation whose state went bad (its clock restarts): that is a blow-up too.
+        blown_up = failed | (self.sim_time < expected_time)
+        blown_up |= ~(np.all(np.isfinite(self.qpos), axis=1) & np.all(np.isfinite(self.qvel), axis=1))
         blown_up |= np.any(np.abs(self.qvel) > BLOWUP_VELOCITY, axis=1)
         if blown_up.any():  # keep NaN out of every computation below; these envs are reset
             self.qpos[blown_up] = self.model.key_qpos[0]
@@ -266,6 +288,8 @@ class LocomotionEnv:
         rewards[bad_action | blown_up] = 0.0
 
         done_ids = np.flatnonzero(dones)
+        self.timings["rewards"] += (now := time.perf_counter()) - start
+        start = now
         log |= self._finish_episodes(done_ids)
         log |= {
             "env/fell": float(fell.sum()),
@@ -277,14 +301,16 @@ class LocomotionEnv:
         self.reset_envs(done_ids)
         if cfg.command_resample_s is not None:
             self._resample_commands()
+        self.timings["reset"] += (now := time.perf_counter()) - start
         self.observations = self._observe(fill_history=done_ids)
+        self.timings["observe"] += time.perf_counter() - now
         return StepResult(self.observations, rewards, dones, time_outs & ~terminated, log)
 
     def _finish_episodes(self, ids: np.ndarray) -> dict[str, float]:
         """Hand the curriculum one event per finished episode; episode statistics for the log."""
         if len(ids) == 0:
             return {}
-        steps = np.maximum(self.episode_step[ids], 1)
+        steps = np.maximum(self.steps_run[ids], 1)
         mean_lin = self.episode_r_lin[ids] / steps
         mean_ang = self.episode_r_ang[ids] / steps
         if self.curriculum is not None:
@@ -300,13 +326,14 @@ class LocomotionEnv:
     def _resample_commands(self) -> None:
         """Mid-episode resampling: the finished command segment is an event of its own."""
         every = round(self.config.command_resample_s / self.dt)
-        ids = np.flatnonzero((self.episode_step > 0) & (self.episode_step % every == 0))
+        ids = np.flatnonzero(self.steps_run >= every)
         if len(ids) == 0 or self.curriculum is None:
             return
-        steps = every
+        steps = self.steps_run[ids]
         self.curriculum.update(self.bins[ids], self.episode_r_lin[ids] / steps, self.episode_r_ang[ids] / steps)
         self.episode_r_lin[ids] = 0.0
         self.episode_r_ang[ids] = 0.0
+        self.steps_run[ids] = 0
         self.bins[ids], self.commands[ids] = self.curriculum.sample(ids)
 
     def _push(self) -> None:

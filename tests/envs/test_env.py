@@ -1,0 +1,164 @@
+"""The batched env on the real Go1 model: conventions, randomisation, determinism, faults, curriculum events."""
+
+import dataclasses
+
+import gymnasium
+import numpy as np
+import pytest
+
+from hacl.curricula import make_curriculum
+from hacl.curricula.uniform import Uniform
+from hacl.envs.config import EnvConfig
+from hacl.envs.locomotion import LocomotionEnv
+from hacl.envs.randomization import PRIVILEGED_PARAMETERS, RandomizationConfig
+from hacl.envs.terrains import TERRAINS, TerrainConfig
+
+QUIET = EnvConfig(num_envs=2, randomization=RandomizationConfig(enabled=False), stagger_episodes=False)
+
+
+def _level_and_moving(env, ids, vx):
+    env.qpos[ids, 3:7] = (1.0, 0.0, 0.0, 0.0)
+    env.qvel[ids, :] = 0.0
+    env.qvel[ids, 0] = vx
+    env.batch.forward(ids)
+
+
+def test_forward_velocity_tracks_a_forward_command_and_not_a_backward_one():
+    env = LocomotionEnv(QUIET)
+    env.commands[:] = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]
+    _level_and_moving(env, np.arange(2), 1.0)
+    env.step(np.zeros((2, 12)))
+    assert env.state.lin_vel[0, 0] > 0.5  # body x is forward
+    assert env.episode_r_lin[0] > 0.5 > env.episode_r_lin[1]
+
+
+def test_yaw_rotates_the_world_velocity_into_the_body_frame():
+    env = LocomotionEnv(QUIET)
+    yaw = np.pi / 2  # facing world +y
+    env.qpos[:, 3:7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+    env.qvel[:, :] = 0.0
+    env.qvel[:, 1] = 1.0  # world +y: straight ahead
+    env.batch.forward()
+    env.step(np.zeros((2, 12)))
+    assert env.state.lin_vel[0, 0] > 0.5 and abs(env.state.lin_vel[0, 1]) < 0.3
+
+
+def test_friction_reaches_the_physics_and_the_privileged_observation():
+    env = LocomotionEnv(QUIET)
+    env.parameters[:, 0] = [0.1, 1.5]
+    env._apply_parameters(np.arange(2))
+    _level_and_moving(env, np.arange(2), 2.0)
+    start = env.qpos[:, 0].copy()
+    for _ in range(10):
+        env.step(np.zeros((2, 12)))
+    slid = env.qpos[:, 0] - start
+    assert slid[0] > slid[1] + 0.05  # the low-friction robot slides further
+    column = len(env.privileged_names) - len(PRIVILEGED_PARAMETERS) + PRIVILEGED_PARAMETERS.index("friction")
+    np.testing.assert_allclose(env.observations["privileged"][:, column], [0.1, 1.5], rtol=1e-6)
+    assert env.privileged_names[column] == "friction"
+
+
+def test_added_mass_and_motor_strength_reach_the_model():
+    env = LocomotionEnv(dataclasses.replace(QUIET, randomization=RandomizationConfig()))
+    trunk = env.trunk_id
+    np.testing.assert_allclose(env.body_mass[:, trunk], env.nominal_trunk_mass + env.parameters[:, 2])
+    kp = env.robot.kp * env.parameters[:, 6] * env.parameters[:, 7]
+    np.testing.assert_allclose(env.gainprm[:, 0, 0], kp)
+    assert len(set(env.parameters[:, 0])) == 2  # two envs, two frictions
+
+
+def test_same_seed_same_observations_and_different_seed_differs():
+    config = EnvConfig(num_envs=3, seed=7)
+    actions = np.random.default_rng(0).uniform(-1, 1, (10, 3, 12))
+    runs = []
+    for seed in (7, 7, 8):
+        env = LocomotionEnv(dataclasses.replace(config, seed=seed), make_curriculum("uniform", seed=seed))
+        for a in actions:
+            env.step(a)
+        runs.append(env.observations["policy"].copy())
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert not np.allclose(runs[0], runs[2])
+
+
+def test_nan_action_and_blown_up_state_reset_only_that_env():
+    env = LocomotionEnv(dataclasses.replace(QUIET, num_envs=3))
+    for _ in range(3):
+        env.step(np.zeros((3, 12)))
+    actions = np.zeros((3, 12))
+    actions[0, 4] = np.nan
+    env.qvel[1, 7] = np.inf
+    result = env.step(actions)
+    assert result.dones.tolist() == [True, True, False]
+    assert result.log["env/nan_actions"] == 1 and result.log["env/blown_up"] == 1
+    assert env.episode_step.tolist() == [0, 0, 4]
+    for group in result.observations.values():
+        assert np.all(np.isfinite(group))
+    assert np.all(np.isfinite(result.rewards))
+
+
+class CountingCurriculum(Uniform):
+    """Uniform, recording every event it is handed."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.events = []
+
+    def _update(self, bin_ids, r_lin, r_ang):
+        self.events.extend(zip(bin_ids.tolist(), r_lin.tolist(), r_ang.tolist(), strict=True))
+
+
+def test_curriculum_gets_one_event_per_finished_episode():
+    grid_curriculum = make_curriculum("uniform", seed=0)
+    curriculum = CountingCurriculum(grid_curriculum.grid, grid_curriculum.config, seed=0)
+    config = EnvConfig(num_envs=4, episode_length_s=0.2, seed=1)  # 10 control steps an episode
+    env = LocomotionEnv(config, curriculum)
+    bins_at_start = env.bins.copy()
+    rng = np.random.default_rng(0)
+    finished, first = 0, None
+    for _ in range(35):
+        bins_before = env.bins.copy()
+        result = env.step(rng.uniform(-1, 1, (4, 12)))
+        finished += int(result.dones.sum())
+        if first is None and result.dones.any():
+            first = bins_before[result.dones]
+    assert finished >= 12
+    assert len(curriculum.events) == finished
+    assert [e[0] for e in curriculum.events[: len(first)]] == first.tolist()  # the bin the episode was given
+    assert set(first) <= set(bins_at_start)
+    assert all(0.0 <= e[1] <= 1.0 and 0.0 <= e[2] <= 1.0 for e in curriculum.events)
+
+
+def test_observation_groups_and_history():
+    env = LocomotionEnv(EnvConfig(num_envs=5, history_length=4))
+    obs = env.observations
+    assert obs["policy"].shape == (5, 45) and obs["privileged"].shape == (5, 45 + 3 + len(PRIVILEGED_PARAMETERS))
+    assert obs["history"].shape == (5, 4 * 45)
+    env.step(np.zeros((5, 12)))
+    history = env.observations["history"].reshape(5, 4, 45)
+    np.testing.assert_array_equal(history[:, -1], env.observations["policy"])
+
+
+@pytest.mark.parametrize("kind", TERRAINS)
+def test_every_terrain_holds_a_standing_robot(kind):
+    env = LocomotionEnv(EnvConfig(num_envs=2, terrain=TerrainConfig(kinds=(kind,)), seed=0))
+    for _ in range(50):
+        result = env.step(np.zeros((2, 12)))
+        assert not result.log["env/blown_up"]
+    assert np.all(np.isfinite(env.qpos))
+    assert result.log.get("env/fell", 0) == 0
+
+
+def test_terrains_mix_across_envs():
+    env = LocomotionEnv(EnvConfig(num_envs=4, terrain=TerrainConfig(kinds=("flat", "tile", "slope15", "rough"))))
+    assert env.env_terrain.tolist() == ["flat", "tile", "slope15", "rough"]
+    assert env.terrain_friction.tolist() == [1.0, 0.35, 1.0, 1.0]
+
+
+def test_gymnasium_view_passes_check_env():
+    import hacl.envs.gym  # noqa: F401  (registers the ids)
+    from gymnasium.utils.env_checker import check_env
+
+    env = gymnasium.make("hacl/Go1-v0", command=(1.0, 0.0, 0.0))
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, info = env.reset(seed=3)
+    assert obs.shape == (45,) and info["command"].tolist() == [1.0, 0.0, 0.0]
