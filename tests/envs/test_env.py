@@ -155,8 +155,9 @@ def test_terrains_mix_across_envs():
 
 
 def test_gymnasium_view_passes_check_env():
-    import hacl.envs.gym  # noqa: F401  (registers the ids)
     from gymnasium.utils.env_checker import check_env
+
+    import hacl.envs.gym  # noqa: F401  (registers the ids)
 
     env = gymnasium.make("hacl/Go1-v0", command=(1.0, 0.0, 0.0))
     check_env(env.unwrapped, skip_render_check=True)
