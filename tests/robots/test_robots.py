@@ -66,3 +66,30 @@ def test_robot_dropped_from_30cm_settles_without_nan(name):
 def test_unknown_robot_is_one_clear_error():
     with pytest.raises(HaclError, match="unknown robot 'go3' \\(known: go1, go2, mini_cheetah\\)"):
         get_robot("go3")
+
+
+def test_a_users_mjcf_runs_in_the_env(tmp_path):
+    """--robot-xml: an MJCF with its own names and no hacl sensors (here: our Go1 written out bare)."""
+    from hacl.envs.locomotion import LocomotionEnv
+
+    path = tmp_path / "go1.xml"
+    path.write_text(robot_spec(ROBOTS["go1"], instrumented=False).to_xml())
+    env = LocomotionEnv(EnvConfig(num_envs=2, robot_xml=path, seed=0))
+    assert env.model.nu == 12 and env.model.nsensor == 9
+    for _ in range(50):
+        result = env.step(np.zeros((2, 12)))
+    assert result.log["env/fell"] == 0 and np.all(env.qpos[:, 2] > 0.8 * ROBOTS["go1"].standing_height)
+
+
+def test_a_foreign_mjcf_with_other_joints_is_one_clear_error(tmp_path):
+    from hacl.envs.locomotion import build_model
+
+    path = tmp_path / "arm.xml"
+    path.write_text(
+        '<mujoco><worldbody><body><joint name="j" type="hinge"/><geom size="0.1"/></body></worldbody></mujoco>'
+    )
+    with pytest.raises(HaclError, match="expected the 12 hinge joints"):
+        build_model(EnvConfig(num_envs=1, robot_xml=path))
+    path.write_text("<mujoco><worldbody>")
+    with pytest.raises(HaclError, match="cannot load robot MJCF"):
+        build_model(EnvConfig(num_envs=1, robot_xml=path))

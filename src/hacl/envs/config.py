@@ -52,7 +52,8 @@ class EnvConfig:
     robot: str = "go1"
     """go1, go2 or mini_cheetah."""
     robot_xml: Path | None = None
-    """An MJCF of a 12-joint quadruped to use instead of the built robot (joint order FR, FL, RR, RL)."""
+    """An MJCF of a 12-joint quadruped to use instead of the built robot (e.g. a menagerie checkout's
+    unitree_go1/go1.xml); `robot` still gives the pose, gains and limits. See robots.build.load_robot_xml."""
     num_envs: int = 4096
     sim_dt: float = 0.005
     """Physics step (s): 5 ms."""

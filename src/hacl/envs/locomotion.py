@@ -27,8 +27,9 @@ from hacl.envs import rewards as reward_terms
 from hacl.envs.config import EnvConfig
 from hacl.envs.randomization import PRIVILEGED_PARAMETERS, sample_parameters
 from hacl.envs.terrains import HEIGHTFIELDS, PARKED_DEPTH, add_terrains, terrain_height
+from hacl.errors import HaclError
 from hacl.robots import LEGS, RobotSpec, get_robot
-from hacl.robots.build import add_robot
+from hacl.robots.build import add_robot, load_robot_xml
 
 BLOWUP_VELOCITY = 1e3  # |qvel| beyond this counts as a blown-up simulation
 NOMINAL_FOOT_DAMPRATIO = 1.0
@@ -38,9 +39,12 @@ SOLREF_TIMECONST = 0.02
 def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str, str]]:
     """The env's model: robot, terrains and solver options."""
     robot = get_robot(config.robot)
-    spec = mujoco.MjSpec()
+    if config.robot_xml is not None:
+        spec = load_robot_xml(config.robot_xml, robot)
+    else:
+        spec = mujoco.MjSpec()
+        add_robot(spec, robot)
     spec.modelname = f"hacl_{robot.name}"
-    add_robot(spec, robot)
     terrains = add_terrains(spec, config.terrain)
     solver = config.solver
     spec.option.timestep = config.sim_dt
@@ -54,7 +58,11 @@ def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str,
     }[solver.integrator]
     spec.option.iterations = solver.iterations
     spec.option.ls_iterations = solver.ls_iterations
-    return spec.compile(), robot, terrains
+    try:
+        model = spec.compile()
+    except ValueError as err:
+        raise HaclError(f"the {robot.name} model does not compile: {str(err).splitlines()[0]}") from None
+    return model, robot, terrains
 
 
 @dataclass

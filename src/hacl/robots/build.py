@@ -16,6 +16,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from hacl.errors import HaclError
 from hacl.robots.spec import JOINTS_PER_LEG, LEGS, Inertial, RobotSpec
 
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 0, 1  # robot geoms touch the world, never each other
@@ -40,8 +41,8 @@ def _add_geom(body: mujoco.MjsBody, collide: bool, **kwargs) -> mujoco.MjsGeom:
     return geom
 
 
-def add_robot(spec: mujoco.MjSpec, robot: RobotSpec, foot_friction: float = 1.0) -> None:
-    """Add the robot's bodies, actuators and sensors to ``spec``'s world body."""
+def add_robot(spec: mujoco.MjSpec, robot: RobotSpec, foot_friction: float = 1.0, instrumented: bool = True) -> None:
+    """Add the robot's bodies to ``spec``'s world body, and (``instrumented``) its servos and sensors."""
     spec.compiler.degree = False  # every angle in hacl is in radians
     if robot.balance_inertia:
         spec.compiler.balanceinertia = True
@@ -57,12 +58,6 @@ def add_robot(spec: mujoco.MjSpec, robot: RobotSpec, foot_friction: float = 1.0)
         rgba=(0.2, 0.2, 0.25, 1),
     )
     trunk.add_site(name="imu", pos=(0, 0, 0))
-    trunk.add_site(
-        name="trunk_touch",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=np.add(robot.trunk_box, SENSOR_MARGIN),
-        group=4,
-    )
     for leg_name, leg in zip(LEGS, robot.legs, strict=True):
         hip = trunk.add_body(name=f"{leg_name}_hip", pos=leg.hip_pos)
         _set_inertial(hip, leg.hip)
@@ -100,13 +95,6 @@ def add_robot(spec: mujoco.MjSpec, robot: RobotSpec, foot_friction: float = 1.0)
             fromto=thigh_fromto,
             rgba=(0.35, 0.35, 0.4, 1),
         )
-        thigh.add_site(
-            name=f"{leg_name}_thigh_touch",
-            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-            size=(robot.thigh_radius + SENSOR_MARGIN, 0, 0),
-            fromto=thigh_fromto,
-            group=4,
-        )
         _add_geom(
             calf,
             False,
@@ -125,11 +113,39 @@ def add_robot(spec: mujoco.MjSpec, robot: RobotSpec, foot_friction: float = 1.0)
             rgba=(0.1, 0.1, 0.1, 1),
         )
         foot.friction = (foot_friction, 0.005, 0.0001)
+    if instrumented:
+        instrument(spec, robot)
+
+
+def instrument(spec: mujoco.MjSpec, robot: RobotSpec, trunk_box: tuple[float, float, float] | None = None) -> None:
+    """Add what the env needs to a quadruped spec: PD servos, touch sites and sensors, the home keyframe.
+
+    Expects bodies ``trunk`` and ``<leg>_thigh`` / ``<leg>_calf``, joints named as in ``robot`` and foot
+    spheres named ``<leg>_foot`` in the calf bodies (as :func:`add_robot` makes them, and as
+    :func:`load_robot_xml` renames them).
+    """
+    trunk = spec.body("trunk")
+    trunk.add_site(
+        name="trunk_touch",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=np.add(trunk_box or robot.trunk_box, SENSOR_MARGIN),
+        group=4,
+    )
+    for leg_name in LEGS:
+        thigh, calf = spec.body(f"{leg_name}_thigh"), spec.body(f"{leg_name}_calf")
+        thigh.add_site(
+            name=f"{leg_name}_thigh_touch",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            size=(robot.thigh_radius + SENSOR_MARGIN, 0, 0),
+            fromto=(0, 0, 0, *calf.pos),
+            group=4,
+        )
+        foot = spec.geom(f"{leg_name}_foot")
         calf.add_site(
             name=f"{leg_name}_foot_touch",
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=(robot.foot_radius + SENSOR_MARGIN, 0, 0),
-            pos=leg.foot_pos,
+            size=(foot.size[0] + SENSOR_MARGIN, 0, 0),
+            pos=foot.pos,
             group=4,
         )
     for leg_name, leg in zip(LEGS, robot.legs, strict=True):
@@ -150,9 +166,51 @@ def add_robot(spec: mujoco.MjSpec, robot: RobotSpec, foot_friction: float = 1.0)
     home.ctrl = list(robot.default_pose)
 
 
-def robot_spec(robot: RobotSpec) -> mujoco.MjSpec:
-    """A spec holding only the robot (no ground): for inspection and tests of the build itself."""
+def load_robot_xml(path: str, robot: RobotSpec) -> mujoco.MjSpec:
+    """A user's MJCF of a 12-joint quadruped (a menagerie checkout, say), made ready for the env.
+
+    The file must have one free-jointed root body and hinge joints named as ``robot``'s
+    (``FR_hip_joint`` ... ``RL_calf_joint``, the menagerie's Unitree names), with bodies ``<leg>_thigh``
+    and ``<leg>_calf`` and a sphere geom in each calf body as the foot. Its actuators, sensors and
+    keyframes are replaced by hacl's PD servos (gains, pose and limits from ``robot``), its ground planes
+    dropped, and its geoms set to touch the world but not each other.
+    """
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as err:  # MuJoCo raises ValueError with the parser's message
+        raise HaclError(f"cannot load robot MJCF {path}: {str(err).splitlines()[0]}") from None
+    hinges = [j.name for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_HINGE]
+    if hinges != list(robot.joint_names):
+        raise HaclError(f"{path}: expected the 12 hinge joints {', '.join(robot.joint_names)}; found {hinges}")
+    roots = [j for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_FREE]
+    if len(roots) != 1:
+        raise HaclError(f"{path}: expected one free joint (the trunk's), found {len(roots)}")
+    for element in (*spec.actuators, *spec.sensors, *spec.keys):
+        spec.delete(element)
+    for geom in list(spec.worldbody.geoms):
+        if geom.type == mujoco.mjtGeom.mjGEOM_PLANE:
+            spec.delete(geom)
+    trunk = roots[0].parent
+    trunk.name = "trunk"
+    for geom in spec.geoms:
+        if geom.contype or geom.conaffinity:
+            geom.contype, geom.conaffinity = ROBOT_CONTYPE, ROBOT_CONAFFINITY
+    for leg in LEGS:
+        calf = spec.body(f"{leg}_calf")
+        if calf is None or spec.body(f"{leg}_thigh") is None:
+            raise HaclError(f"{path}: expected bodies {leg}_thigh and {leg}_calf")
+        spheres = [g for g in calf.geoms if g.type == mujoco.mjtGeom.mjGEOM_SPHERE and (g.contype or g.conaffinity)]
+        if not spheres:
+            raise HaclError(f"{path}: no colliding sphere (foot) in body {leg}_calf")
+        spheres[0].name = f"{leg}_foot"
+    boxes = [g for g in trunk.geoms if g.type == mujoco.mjtGeom.mjGEOM_BOX]
+    instrument(spec, robot, trunk_box=tuple(boxes[0].size) if boxes else None)
+    return spec
+
+
+def robot_spec(robot: RobotSpec, instrumented: bool = True) -> mujoco.MjSpec:
+    """A spec holding only the robot (no ground): for inspection, export and tests of the build itself."""
     spec = mujoco.MjSpec()
     spec.modelname = robot.name
-    add_robot(spec, robot)
+    add_robot(spec, robot, instrumented=instrumented)
     return spec
