@@ -24,10 +24,8 @@ from hacl.envs.config import EnvConfig, SolverConfig
 from hacl.envs.locomotion import LocomotionEnv, build_model
 
 
-def raw_steps_per_second(config: EnvConfig, steps: int, frictionloss: bool = True) -> float:
+def raw_steps_per_second(config: EnvConfig, steps: int) -> float:
     model, robot, _ = build_model(config)
-    if not frictionloss:
-        model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
     batch = mujoco.batch.Batch(model, config.num_envs, nthread=config.solver.nthread, persistent=True)
     batch.reset(None, keyframe=0)
     ctrl = batch.bind("ctrl")
@@ -76,18 +74,15 @@ def main() -> None:
     print("ms per control step: " + ", ".join(f"{k} {v:.1f}" for k, v in parts.items()))
     print("\nsolver settings (raw Batch, same random targets), relative to the default:")
     variants = {
-        "default (pyramidal, 20 it, 10 ls, frictionloss)": (config, True),
-        "elliptic cone": (dataclasses.replace(config, solver=SolverConfig(cone="elliptic")), True),
-        "100 it, 50 ls (MuJoCo's defaults)": (
-            dataclasses.replace(config, solver=SolverConfig(iterations=100, ls_iterations=50)),
-            True,
-        ),
-        "joint frictionloss off": (config, False),
-        "1 thread": (dataclasses.replace(config, solver=SolverConfig(nthread=1)), True),
+        "default (pyramidal, 100 it, 50 ls, frictionloss)": SolverConfig(),
+        "elliptic cone": SolverConfig(cone="elliptic"),
+        "20 it, 10 ls": SolverConfig(iterations=20, ls_iterations=10),
+        "joint frictionloss off": SolverConfig(joint_frictionloss=False),
+        "1 thread": SolverConfig(nthread=1),
     }
     base = None
-    for label, (variant, frictionloss) in variants.items():
-        speed = raw_steps_per_second(variant, args.steps, frictionloss)
+    for label, solver in variants.items():
+        speed = raw_steps_per_second(dataclasses.replace(config, solver=solver), args.steps)
         base = base or speed
         print(f"  {label:50s} {speed:9,.0f} control steps/s  x{speed / base:.2f}")
 

@@ -46,8 +46,8 @@ def test_unknown_curriculum_is_one_line_and_exit_2(tmp_path):
     result = _run_cli("testbed", "--out", str(tmp_path / "x"), "--samplers", "hcal")
     assert result.returncode == 2
     assert result.stderr.strip() == (
-        "hacl: error: unknown curriculum 'hcal' (known: alp_gmm, fixed_schedule, grid_adaptive, hacl, "
-        "self_paced, thompson, ucb, uniform)"
+        "hacl: error: unknown curriculum 'hcal' (known: alp_gmm, fixed_command, fixed_schedule, grid_adaptive, "
+        "hacl, self_paced, thompson, ucb, uniform)"
     )
     assert not (tmp_path / "x").exists()  # nothing written
 

@@ -18,10 +18,12 @@ class SolverConfig:
 
     cone: Literal["pyramidal", "elliptic"] = "pyramidal"
     """Friction cone: pyramidal steps about 2x faster than elliptic here."""
-    iterations: int = 20
-    """Constraint solver iterations."""
-    ls_iterations: int = 10
-    """Line-search iterations per solver iteration."""
+    iterations: int = 100
+    """Largest number of constraint solver iterations (MuJoCo's default; the solver usually stops earlier)."""
+    ls_iterations: int = 50
+    """Largest number of line-search iterations per solver iteration (MuJoCo's default)."""
+    joint_frictionloss: bool = True
+    """Keep the joints' dry friction (0.2 N m, published in the robots' models); off steps ~1.45x faster."""
     integrator: Literal["implicitfast", "euler"] = "implicitfast"
     nthread: int = 0
     """Threads of the batched stepper (0: every core)."""

@@ -58,6 +58,8 @@ def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str,
     }[solver.integrator]
     spec.option.iterations = solver.iterations
     spec.option.ls_iterations = solver.ls_iterations
+    if not solver.joint_frictionloss:
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
     try:
         model = spec.compile()
     except ValueError as err:
