@@ -163,3 +163,18 @@ def test_gymnasium_view_passes_check_env():
     check_env(env.unwrapped, skip_render_check=True)
     obs, info = env.reset(seed=3)
     assert obs.shape == (45,) and info["command"].tolist() == [1.0, 0.0, 0.0]
+
+
+def test_rsl_rl_vec_env_view():
+    import torch
+
+    from hacl.envs.vec_env import HaclVecEnv
+
+    env = HaclVecEnv(EnvConfig(num_envs=3, episode_length_s=0.1, stagger_episodes=False))
+    obs = env.get_observations()
+    assert set(obs.keys()) == {"policy", "privileged", "history"} and obs["policy"].dtype == torch.float32
+    for _ in range(5):
+        obs, rewards, dones, extras = env.step(torch.zeros(3, 12))
+    assert rewards.shape == (3,) and dones.dtype == torch.long
+    assert extras["time_outs"].all() and dones.all()  # 0.1 s = 5 control steps
+    assert "episode/r_lin" in extras["log"]
