@@ -91,3 +91,18 @@ def test_centered_rule_keeps_the_distribution_shaped():
         fell |= bool(np.any(c.weights < before))
     assert fell
     assert c.stats()["entropy_normalised"] < 0.99
+
+
+def test_predictor_learns_inside_a_trainers_inference_mode():
+    """rsl-rl steps envs under torch.inference_mode(); the curriculum's update runs inside that step."""
+    import torch
+
+    c = make_curriculum("hacl", predictor="gru", seed=0)
+    before = [p.detach().clone() for p in c.predictor.model.parameters()]
+    with torch.inference_mode():
+        bins, _ = c.sample(64)
+        c.update(bins, np.full(64, 0.9), np.full(64, 0.6))
+        c.update(bins, np.full(64, 0.9), np.full(64, 0.6))
+    after = list(c.predictor.model.parameters())
+    assert any(not torch.equal(a, b) for a, b in zip(after, before, strict=True))
+    assert np.isfinite(c.stats()["predictor_loss"])

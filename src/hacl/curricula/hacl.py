@@ -89,8 +89,14 @@ class OnlinePredictor:
         self.state = self.model.initial_state()
         self.last_loss = float("nan")
 
+    @torch.inference_mode(False)
+    @torch.enable_grad()
     def observe(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> float:
-        """One gradient step of eq. 12 over the events (truncated BPTT over this batch). Returns the loss."""
+        """One gradient step of eq. 12 over the events (truncated BPTT over this batch). Returns the loss.
+
+        Grad is switched on here on purpose: trainers (rsl-rl among them) step envs under
+        ``torch.inference_mode()``, and the curriculum learns inside that step.
+        """
         bins = torch.from_numpy(bin_ids)
         rewards = torch.from_numpy(np.stack([r_lin, r_ang], axis=1).astype(np.float32))
         predicted, new_state = self.model.forward_events(bins, rewards, self.state)
