@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import mujoco
 import mujoco.batch
 import numpy as np
+import torch
 
 from hacl.curricula.base import Curriculum
 from hacl.envs import observations as obs_terms
@@ -230,7 +231,7 @@ class LocomotionEnv:
         self._push()
         start = time.perf_counter()
         expected_time = self.sim_time + cfg.decimation * cfg.sim_dt - 1e-9
-        failed = np.zeros(n, dtype=bool)
+        failed = ~(np.all(np.isfinite(self.qpos), axis=1) & np.all(np.isfinite(self.qvel), axis=1))
         try:
             self.batch.step(nstep=cfg.decimation)
         except mujoco.batch.SimulationError as err:  # those sims kept their state; the others stepped
@@ -380,6 +381,53 @@ class LocomotionEnv:
             "privileged": privileged.astype(np.float32),
             "history": self.history.reshape(self.num_envs, -1).astype(np.float32),
         }
+
+    # ------------------------------------------------------------------ checkpoints
+    BUFFERS = (
+        "commands",
+        "bins",
+        "parameters",
+        "actions",
+        "last_actions",
+        "last_joint_vel",
+        "action_history",
+        "feet_air_time",
+        "episode_step",
+        "steps_run",
+        "episode_r_lin",
+        "episode_r_ang",
+        "episode_return",
+        "history",
+    )
+    PHYSICS = ("qpos", "qvel", "ctrl", "qacc_warmstart", "time")
+
+    def state_dict(self) -> dict:
+        """Everything a resumed run needs to step on exactly: physics state, buffers, observations, RNG."""
+        return {
+            "num_envs": self.num_envs,
+            "robot": self.robot.name,
+            "step_count": self.step_count,
+            "rng": self.rng.bit_generator.state,
+            "physics": {name: torch.from_numpy(np.array(self.batch.bind(name))) for name in self.PHYSICS},
+            "buffers": {name: torch.from_numpy(np.array(getattr(self, name))) for name in self.BUFFERS},
+            "observations": {k: torch.from_numpy(v.copy()) for k, v in self.observations.items()},
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        if state["num_envs"] != self.num_envs or state["robot"] != self.robot.name:
+            raise HaclError(
+                f"the checkpoint's env has {state['num_envs']} {state['robot']} robots, "
+                f"not {self.num_envs} {self.robot.name}"
+            )
+        for name, value in state["buffers"].items():
+            setattr(self, name, value.numpy().copy())
+        self._apply_parameters(np.arange(self.num_envs))
+        for name, value in state["physics"].items():
+            self.batch.bind(name)[:] = value.numpy()
+        self.step_count = int(state["step_count"])
+        self.rng.bit_generator.state = state["rng"]
+        self.state = obs_terms.read_state(self.qpos, self.qvel)
+        self.observations = {k: v.numpy().copy() for k, v in state["observations"].items()}
 
     @property
     def privileged_names(self) -> tuple[str, ...]:

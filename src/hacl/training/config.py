@@ -1,0 +1,92 @@
+"""Training configuration: frozen dataclasses with the anchors' defaults, and presets."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from hacl.envs.config import EnvConfig
+from hacl.errors import HaclError
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """rsl-rl PPO hyper-parameters (rapid-locomotion / legged_gym defaults)."""
+
+    num_steps_per_env: int = 24
+    num_learning_epochs: int = 5
+    num_mini_batches: int = 4
+    learning_rate: float = 1e-3
+    schedule: Literal["adaptive", "fixed"] = "adaptive"
+    desired_kl: float = 0.01
+    gamma: float = 0.99
+    lam: float = 0.95
+    clip_param: float = 0.2
+    entropy_coef: float = 0.01
+    value_loss_coef: float = 1.0
+    max_grad_norm: float = 1.0
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """Actor-critic MLPs (the paper's: 512-256-128)."""
+
+    hidden_dims: tuple[int, ...] = (512, 256, 128)
+    activation: str = "elu"
+    init_std: float = 1.0
+    obs_normalization: bool = True
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run: env, curriculum, PPO, policy, and where it writes."""
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    curriculum: str = "hacl"
+    """A registered curriculum (hacl, grid_adaptive, fixed_schedule, uniform, ucb, thompson, alp_gmm, ...)."""
+    predictor: str = "gru"
+    """HACL's predictor (rnn, lstm, gru, mlp, cnn); ignored by the other curricula."""
+    curriculum_options: tuple[str, ...] = ()
+    """Further curriculum options as key=value (e.g. weight_rule=centered)."""
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    iterations: int = 1500
+    save_interval: int = 50
+    """Iterations between checkpoints (the last iteration is always saved)."""
+    seed: int = 0
+    log_dir: Path = Path("runs")
+    run_name: str | None = None
+    """Folder name under log_dir; default: <robot>_<curriculum>_seed<seed>."""
+
+    def __post_init__(self) -> None:
+        if self.iterations < 1 or self.save_interval < 1:
+            raise HaclError("iterations and save_interval must be >= 1")
+        if min(self.policy.hidden_dims, default=0) < 1:
+            raise HaclError(f"policy.hidden_dims must be positive, got {self.policy.hidden_dims}")
+        batch = self.env.num_envs * self.ppo.num_steps_per_env
+        if batch < self.ppo.num_mini_batches:
+            raise HaclError(f"{batch} transitions per iteration cannot fill {self.ppo.num_mini_batches} minibatches")
+
+    @property
+    def run_dir(self) -> Path:
+        name = self.run_name or f"{self.env.robot}_{self.curriculum}_seed{self.seed}"
+        return Path(self.log_dir) / name
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "cpu": {"num_envs": 1024, "hidden_dims": (256, 128, 64)},
+}
+"""default: the paper's 4096 envs and 512-256-128 MLPs; cpu: 1024 envs and 256-128-64 for 2 cores."""
+
+
+def apply_preset(config: TrainConfig, preset: str) -> TrainConfig:
+    """The config with a preset's env count and network applied."""
+    if preset not in PRESETS:
+        raise HaclError(f"unknown preset '{preset}' (known: {', '.join(PRESETS)})")
+    values = PRESETS[preset]
+    env = dataclasses.replace(config.env, num_envs=values.get("num_envs", config.env.num_envs))
+    policy = dataclasses.replace(config.policy, hidden_dims=values.get("hidden_dims", config.policy.hidden_dims))
+    return dataclasses.replace(config, env=env, policy=policy)

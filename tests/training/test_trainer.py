@@ -1,0 +1,157 @@
+"""Training at small scale: exact resume, determinism, checkpoints that refuse to be misread, faults."""
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from hacl.envs import EnvConfig
+from hacl.errors import HaclError
+from hacl.training.config import PolicyConfig, TrainConfig
+from hacl.training.trainer import Trainer, load_checkpoint, prepare_run_dir, resume_training, run_training
+
+SMALL = TrainConfig(
+    env=EnvConfig(num_envs=16), policy=PolicyConfig(hidden_dims=(32, 16)), iterations=4, save_interval=2
+)
+
+
+def _params(trainer):
+    return torch.cat([p.detach().flatten() for p in trainer.alg.actor.parameters()])
+
+
+def test_resume_from_a_checkpoint_is_exact(tmp_path):
+    straight = Trainer(SMALL)
+    straight.train(4)
+
+    first = Trainer(SMALL)
+    first.train(2)
+    first.save(tmp_path / "half.pt")
+    del first
+    resumed = Trainer(dataclasses.replace(SMALL, seed=SMALL.seed))
+    resumed.load(tmp_path / "half.pt")
+    resumed.train(4)
+
+    torch.testing.assert_close(_params(resumed), _params(straight), rtol=0, atol=0)
+    np.testing.assert_array_equal(resumed.curriculum.probabilities(), straight.curriculum.probabilities())
+    np.testing.assert_array_equal(resumed.env.env.qpos, straight.env.env.qpos)
+
+
+def test_same_seed_same_policy_and_another_seed_differs():
+    a, b, c = Trainer(SMALL), Trainer(SMALL), Trainer(dataclasses.replace(SMALL, seed=1))
+    for trainer in (a, b, c):
+        trainer.train(2)
+    torch.testing.assert_close(_params(a), _params(b), rtol=0, atol=0)
+    assert not torch.equal(_params(a), _params(c))
+
+
+def test_run_folder_checkpoints_report_and_resume(tmp_path):
+    config = dataclasses.replace(SMALL, iterations=2, log_dir=tmp_path, run_name="run")
+    run_dir = run_training(config)
+    for name in ("config.yaml", "report.md", "training.png", "checkpoints/last.pt", "checkpoints/iter_00002.pt"):
+        assert (run_dir / name).exists(), name
+    assert list(run_dir.glob("events.out.tfevents.*"))
+    with pytest.raises(HaclError, match="already holds a run"):
+        run_training(config)
+    resume_training(run_dir, iterations=3)
+    assert load_checkpoint(run_dir / "checkpoints" / "last.pt")["iteration"] == 3
+
+
+def test_corrupt_and_foreign_checkpoints_are_one_clear_error(tmp_path):
+    corrupt = tmp_path / "corrupt.pt"
+    corrupt.write_bytes(b"not a checkpoint at all")
+    with pytest.raises(HaclError, match="not a readable hacl checkpoint"):
+        load_checkpoint(corrupt)
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"model_state_dict": torch.zeros(3)}, foreign)
+    with pytest.raises(HaclError, match="is not a hacl checkpoint"):
+        load_checkpoint(foreign)
+    with pytest.raises(HaclError, match="no checkpoint at"):
+        load_checkpoint(tmp_path / "missing.pt")
+    trainer = Trainer(SMALL)
+    trainer.save(tmp_path / "go1.pt")
+    other = Trainer(dataclasses.replace(SMALL, env=dataclasses.replace(SMALL.env, robot="go2")))
+    with pytest.raises(HaclError, match="is for go1"):
+        other.load(tmp_path / "go1.pt")
+
+
+def test_unwritable_log_dir_fails_before_training(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(HaclError, match="cannot write to"):
+        prepare_run_dir(dataclasses.replace(SMALL, log_dir=blocker), resume=False)
+
+
+def test_a_nan_in_one_env_does_not_reach_the_optimiser():
+    trainer = Trainer(SMALL)
+    trainer.env.env.qvel[3, 8] = np.nan
+    trainer.train(1)
+    assert all(torch.isfinite(p).all() for p in trainer.alg.actor.parameters())
+    assert trainer.history[-1]["env/blown_up"] > 0
+
+
+def test_bad_training_config_is_one_clear_error():
+    with pytest.raises(HaclError, match="num_envs must be >= 1"):
+        EnvConfig(num_envs=-4)
+    with pytest.raises(HaclError, match="unknown curriculum 'hcal'"):
+        Trainer(dataclasses.replace(SMALL, curriculum="hcal"))
+    with pytest.raises(HaclError, match="unknown predictor"):
+        Trainer(dataclasses.replace(SMALL, predictor="transformer"))
+    with pytest.raises(HaclError, match="iterations"):
+        TrainConfig(iterations=0)
+    assert Path(SMALL.run_dir).name == "go1_hacl_seed0"
+
+
+def _hacl(*args, **kwargs):
+    import subprocess
+    import sys
+
+    return subprocess.Popen([sys.executable, "-m", "hacl.cli", "train", *args], **kwargs)
+
+
+TINY = ["--env.num-envs", "16", "--policy.hidden-dims", "32", "16", "--save-interval", "1", "--iterations", "12"]
+
+
+def test_sigkill_then_resume_equals_an_uninterrupted_run(tmp_path):
+    import signal
+    import subprocess
+    import time
+
+    straight = _hacl(*TINY, "--log-dir", str(tmp_path), "--run-name", "straight", stderr=subprocess.DEVNULL)
+    killed = _hacl(*TINY, "--log-dir", str(tmp_path), "--run-name", "killed", stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not (tmp_path / "killed" / "checkpoints" / "iter_00004.pt").exists():
+        assert time.time() < deadline and killed.poll() is None
+        time.sleep(0.05)
+    killed.send_signal(signal.SIGKILL)
+    killed.wait()
+    assert straight.wait(timeout=300) == 0
+    assert _hacl("--resume", str(tmp_path / "killed"), stderr=subprocess.DEVNULL).wait(timeout=300) == 0
+    a = load_checkpoint(tmp_path / "straight" / "checkpoints" / "last.pt")
+    b = load_checkpoint(tmp_path / "killed" / "checkpoints" / "last.pt")
+    assert a["iteration"] == b["iteration"] == 12
+    for key, value in a["ppo"]["actor_state_dict"].items():
+        torch.testing.assert_close(b["ppo"]["actor_state_dict"][key], value, rtol=0, atol=0)
+    torch.testing.assert_close(b["curriculum"]["sampler"]["weights"], a["curriculum"]["sampler"]["weights"])
+
+
+def test_cli_bad_input_is_one_line_and_writes_nothing(tmp_path):
+    import subprocess
+
+    corrupt = tmp_path / "run" / "checkpoints"
+    corrupt.mkdir(parents=True)
+    (corrupt / "last.pt").write_bytes(b"garbage")
+    for args, message in [
+        (["--resume", str(tmp_path / "run")], "is not a readable hacl checkpoint"),
+        (["--robot", "go3"], None),
+        (["--env.robot", "go3", "--log-dir", str(tmp_path / "new")], "unknown robot 'go3'"),
+        (["--env.num-envs", "-5", "--log-dir", str(tmp_path / "new")], "num_envs must be >= 1"),
+    ]:
+        result = _hacl(*args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        _, err = result.communicate(timeout=120)
+        assert result.returncode == 2 and "Traceback" not in err, err
+        if message:
+            assert err.strip().endswith(message) or message in err.strip().splitlines()[-1], err
+    assert not (tmp_path / "new").exists()
+    assert (corrupt / "last.pt").read_bytes() == b"garbage"
