@@ -120,14 +120,21 @@ def test_sigkill_then_resume_equals_an_uninterrupted_run(tmp_path):
 
     straight = _hacl(*TINY, "--log-dir", str(tmp_path), "--run-name", "straight", stderr=subprocess.DEVNULL)
     killed = _hacl(*TINY, "--log-dir", str(tmp_path), "--run-name", "killed", stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while not (tmp_path / "killed" / "checkpoints" / "iter_00004.pt").exists():
-        assert time.time() < deadline and killed.poll() is None
-        time.sleep(0.05)
-    killed.send_signal(signal.SIGKILL)
-    killed.wait()
-    assert straight.wait(timeout=300) == 0
-    assert _hacl("--resume", str(tmp_path / "killed"), stderr=subprocess.DEVNULL).wait(timeout=300) == 0
+    resumed = None
+    try:
+        deadline = time.time() + 120
+        while not (tmp_path / "killed" / "checkpoints" / "iter_00004.pt").exists():
+            assert time.time() < deadline and killed.poll() is None
+            time.sleep(0.05)
+        killed.send_signal(signal.SIGKILL)
+        killed.wait()
+        assert straight.wait(timeout=300) == 0
+        resumed = _hacl("--resume", str(tmp_path / "killed"), stderr=subprocess.DEVNULL)
+        assert resumed.wait(timeout=300) == 0
+    finally:  # never leave a trainer running after a failed test
+        for process in (straight, killed, resumed):
+            if process is not None and process.poll() is None:
+                process.kill()
     a = load_checkpoint(tmp_path / "straight" / "checkpoints" / "last.pt")
     b = load_checkpoint(tmp_path / "killed" / "checkpoints" / "last.pt")
     assert a["iteration"] == b["iteration"] == 12

@@ -326,7 +326,15 @@ class LocomotionEnv:
         mean_ang = self.episode_r_ang[ids] / steps
         if self.curriculum is not None:
             self.curriculum.update(self.bins[ids], mean_lin, mean_ang)
-        return {
+        log = {}
+        cmd = self.commands[ids]
+        forward = (np.abs(cmd[:, 0] - 1.0) < 0.3) & (np.abs(cmd[:, 1]) < 0.3) & (np.abs(cmd[:, 2]) < 0.5)
+        if forward.any():  # the learning bar: r_lin on forward commands of about 1 m/s
+            log["episode/r_lin_forward_1ms"] = float(mean_lin[forward].mean())
+        fastest = cmd[:, 0] >= 0.9 * self.commands[:, 0].max()
+        if self.commands[:, 0].max() > 0 and fastest.any():
+            log["episode/vx_fastest_command"] = float(cmd[fastest, 0].mean())
+        return log | {
             "episode/r_lin": float(mean_lin.mean()),
             "episode/r_ang": float(mean_ang.mean()),
             "episode/length_s": float(steps.mean() * self.dt),
