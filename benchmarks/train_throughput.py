@@ -1,0 +1,83 @@
+"""End-to-end training throughput and where the time goes, for the default and the cpu preset, in one run.
+
+Each preset runs warm-up iterations, then timed ones of the trainer's own loop (rsl-rl PPO, the env,
+HACL with its GRU predictor), split into: physics (MuJoCo stepping), obs/reward (state, rewards,
+terminations, observations, resets), curriculum (sample + update + predictor training), policy
+inference (actor and critic forward, storage), PPO update (returns and the optimisation epochs).
+
+    python benchmarks/train_throughput.py            # the figures recorded in docs/results.md
+    python benchmarks/train_throughput.py --quick    # 64 envs, a smoke run
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import torch
+
+from hacl.training.config import TrainConfig, apply_preset
+from hacl.training.trainer import Trainer
+
+
+def _timed(function, bucket: dict[str, float], key: str):
+    def wrapper(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            bucket[key] += time.perf_counter() - start
+
+    return wrapper
+
+
+def measure(config: TrainConfig, warmup: int, iterations: int) -> tuple[float, dict[str, float]]:
+    trainer = Trainer(config)
+    trainer.train(warmup)
+    parts = dict.fromkeys(("curriculum", "policy inference", "PPO update"), 0.0)
+    curriculum = trainer.curriculum
+    curriculum.sample = _timed(curriculum.sample, parts, "curriculum")
+    curriculum.update = _timed(curriculum.update, parts, "curriculum")
+    alg = trainer.alg
+    alg.act = _timed(alg.act, parts, "policy inference")
+    alg.process_env_step = _timed(alg.process_env_step, parts, "policy inference")
+    alg.compute_returns = _timed(alg.compute_returns, parts, "PPO update")
+    alg.update = _timed(alg.update, parts, "PPO update")
+    env = trainer.env.env
+    env.timings.clear()
+    start = time.perf_counter()
+    trainer.train(warmup + iterations)
+    total = time.perf_counter() - start
+    physics = env.timings["physics"]
+    obs_reward = env.timings["rewards"] + env.timings["reset"] + env.timings["observe"] - parts["curriculum"]
+    shares = {"physics": physics, "obs/reward/reset": obs_reward, **parts}
+    shares["other"] = total - sum(shares.values())
+    steps = config.env.num_envs * config.ppo.num_steps_per_env * iterations
+    return steps / total, {k: v / total for k, v in shares.items()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--iterations", type=int, default=2)
+    parser.add_argument("--warmup", type=int, default=1)
+    parser.add_argument("--quick", action="store_true")
+    args = parser.parse_args()
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; Go1, flat, DR on, hacl (gru)")
+    print(
+        "| preset | envs | MLP | env-steps/s | physics | obs/reward/reset | curriculum | policy inference | "
+        "PPO update | other |"
+    )
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for preset in ("default", "cpu"):
+        config = apply_preset(TrainConfig(), preset)
+        if args.quick:
+            config = dataclasses.replace(config, env=dataclasses.replace(config.env, num_envs=64))
+        speed, shares = measure(config, args.warmup, args.iterations)
+        dims = "-".join(map(str, config.policy.hidden_dims))
+        cells = " | ".join(f"{100 * shares[k]:.0f} %" for k in shares)
+        print(f"| {preset} | {config.env.num_envs} | {dims} | {speed:,.0f} | {cells} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
