@@ -24,9 +24,10 @@ from rsl_rl.storage import RolloutStorage
 from tensordict import TensorDict
 
 from hacl.curricula import CommandGrid, make_curriculum
+from hacl.curricula.base import parse_sampler
 from hacl.curricula.predictors import PREDICTORS
 from hacl.curricula.testbed import SurrogateLearner
-from hacl.experiments.surrogate import DEFAULT_SAMPLERS, parse_sampler
+from hacl.experiments.surrogate import DEFAULT_SAMPLERS
 
 BASELINES = tuple(spec for spec in DEFAULT_SAMPLERS if not spec.startswith("hacl"))
 SPECS = BASELINES + tuple(f"hacl:predictor={kind}" for kind in PREDICTORS)

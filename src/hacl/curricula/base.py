@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 import torch
+import yaml
 
 from hacl.curricula.grid import AXES, CommandGrid, GridConfig
 from hacl.errors import HaclError
@@ -208,3 +209,17 @@ def make_curriculum(
     if not isinstance(grid, CommandGrid):
         grid = CommandGrid(grid)
     return cls(grid, config, seed)
+
+
+def parse_sampler(spec: str) -> tuple[str, dict[str, Any]]:
+    """``"hacl:predictor=lstm,kappa=0.1"`` -> ``("hacl", {"predictor": "lstm", "kappa": 0.1})``."""
+    name, _, options = spec.partition(":")
+    if name not in CURRICULA:
+        raise HaclError(f"unknown curriculum '{name}' (known: {', '.join(sorted(CURRICULA))})")
+    overrides = {}
+    for item in filter(None, options.split(",")):
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise HaclError(f"sampler option '{item}' in '{spec}' needs the form key=value")
+        overrides[key.strip()] = yaml.safe_load(value)
+    return name, overrides

@@ -9,7 +9,6 @@ seeds, how much of the full command box the surrogate mastered and how far the a
 from __future__ import annotations
 
 import csv
-import dataclasses
 import json
 import time
 from collections.abc import Callable
@@ -22,10 +21,12 @@ import numpy as np
 import torch
 import yaml
 
-from hacl.curricula import CURRICULA, CommandGrid, GridConfig, make_curriculum
+from hacl.curricula import CommandGrid, GridConfig, make_curriculum
+from hacl.curricula.base import parse_sampler
 from hacl.curricula.testbed import SurrogateConfig, SurrogateLearner
 from hacl.errors import HaclError
 from hacl.evaluation.statistics import mean_ci
+from hacl.serialization import plain
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -67,20 +68,6 @@ class SurrogateComparisonConfig:
             raise HaclError("testbed: seeds, num_envs and iterations must be >= 1")
         for spec in self.samplers:
             parse_sampler(spec)
-
-
-def parse_sampler(spec: str) -> tuple[str, dict[str, Any]]:
-    """``"hacl:predictor=lstm,kappa=0.1"`` -> ``("hacl", {"predictor": "lstm", "kappa": 0.1})``."""
-    name, _, options = spec.partition(":")
-    if name not in CURRICULA:
-        raise HaclError(f"unknown curriculum '{name}' (known: {', '.join(sorted(CURRICULA))})")
-    overrides = {}
-    for item in filter(None, options.split(",")):
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise HaclError(f"sampler option '{item}' in '{spec}' needs the form key=value")
-        overrides[key.strip()] = yaml.safe_load(value)
-    return name, overrides
 
 
 def run_one(spec: str, seed: int, config: SurrogateComparisonConfig) -> tuple[dict[str, np.ndarray], float, Any]:
@@ -197,7 +184,7 @@ def _plot(path: Path, runs: dict[str, list[dict[str, np.ndarray]]]) -> None:
 def _write_outputs(
     out: Path, config: SurrogateComparisonConfig, runs: dict[str, list[dict]], rows: list[dict[str, Any]]
 ) -> None:
-    (out / "config.yaml").write_text(yaml.safe_dump(_plain(dataclasses.asdict(config)), sort_keys=False))
+    (out / "config.yaml").write_text(yaml.safe_dump(plain(config), sort_keys=False))
     with open(out / "results.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
@@ -215,13 +202,3 @@ def _write_outputs(
         "Files: `results.csv` (this table), `series.json` (every per-iteration series), `config.yaml`, "
         "`checkpoints/` (the seed-0 curriculum states, `torch.load(..., weights_only=True)`).\n"
     )
-
-
-def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, Path):
-        return str(value)
-    return value

@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
-import json
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -25,12 +24,12 @@ from rsl_rl.algorithms import PPO
 from torch.utils.tensorboard import SummaryWriter
 
 from hacl.curricula import make_curriculum
-from hacl.curricula.base import build_config
+from hacl.curricula.base import build_config, parse_sampler
 from hacl.envs.observations import POLICY_DIM
 from hacl.envs.vec_env import HaclVecEnv
 from hacl.errors import HaclError
 from hacl.evaluation.plots import write_report
-from hacl.experiments.surrogate import parse_sampler
+from hacl.serialization import plain
 from hacl.training.config import TrainConfig
 
 CHECKPOINT_FORMAT = "hacl-checkpoint-1"
@@ -88,7 +87,7 @@ class Trainer:
             "format": CHECKPOINT_FORMAT,
             "robot": self.config.env.robot,
             "policy_obs_dim": POLICY_DIM,
-            "config": json.loads(json.dumps(dataclasses.asdict(self.config), default=str)),
+            "config": plain(self.config),
             "iteration": self.iteration,
             "ppo": self.alg.save(),
             "learning_rate": self.alg.learning_rate,
@@ -198,9 +197,7 @@ def prepare_run_dir(config: TrainConfig, resume: bool) -> Path:
         probe.unlink()
     except OSError as err:
         raise HaclError(f"cannot write to {run_dir}: {err.strerror}") from None
-    (run_dir / "config.yaml").write_text(
-        yaml.safe_dump(json.loads(json.dumps(dataclasses.asdict(config), default=str)), sort_keys=False)
-    )
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(plain(config), sort_keys=False))
     return run_dir
 
 
