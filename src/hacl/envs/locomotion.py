@@ -231,7 +231,7 @@ class LocomotionEnv:
         self._push()
         start = time.perf_counter()
         expected_time = self.sim_time + cfg.decimation * cfg.sim_dt - 1e-9
-        failed = ~(np.all(np.isfinite(self.qpos), axis=1) & np.all(np.isfinite(self.qvel), axis=1))
+        failed = ~self._finite_state()
         try:
             self.batch.step(nstep=cfg.decimation)
         except mujoco.batch.SimulationError as err:  # those sims kept their state; the others stepped
@@ -244,7 +244,7 @@ class LocomotionEnv:
 
         # MuJoCo resets a simulation whose state went bad (its clock restarts): that is a blow-up too.
         blown_up = failed | (self.sim_time < expected_time)
-        blown_up |= ~(np.all(np.isfinite(self.qpos), axis=1) & np.all(np.isfinite(self.qvel), axis=1))
+        blown_up |= ~self._finite_state()
         blown_up |= np.any(np.abs(self.qvel) > BLOWUP_VELOCITY, axis=1)
         if blown_up.any():  # keep NaN out of every computation below; these envs are reset
             self.qpos[blown_up] = self.model.key_qpos[0]
@@ -316,6 +316,10 @@ class LocomotionEnv:
         self.observations = self._observe(fill_history=done_ids)
         self.timings["observe"] += time.perf_counter() - now
         return StepResult(self.observations, rewards, dones, time_outs & ~terminated, log)
+
+    def _finite_state(self) -> np.ndarray:
+        """Per env: are qpos and qvel all finite."""
+        return np.all(np.isfinite(self.qpos), axis=1) & np.all(np.isfinite(self.qvel), axis=1)
 
     def _finish_episodes(self, ids: np.ndarray) -> dict[str, float]:
         """Hand the curriculum one event per finished episode; episode statistics for the log."""
