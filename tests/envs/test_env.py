@@ -172,7 +172,7 @@ def test_rsl_rl_vec_env_view():
 
     env = HaclVecEnv(EnvConfig(num_envs=3, episode_length_s=0.1, stagger_episodes=False))
     obs = env.get_observations()
-    assert set(obs.keys()) == {"policy", "privileged", "history"} and obs["policy"].dtype == torch.float32
+    assert set(obs.keys()) == {"policy", "privileged", "extrinsics", "history"} and obs["policy"].dtype == torch.float32
     for _ in range(5):
         obs, rewards, dones, extras = env.step(torch.zeros(3, 12))
     assert rewards.shape == (3,) and dones.dtype == torch.long

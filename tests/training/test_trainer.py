@@ -18,7 +18,9 @@ SMALL = TrainConfig(
 
 
 def _params(trainer):
-    return torch.cat([p.detach().flatten() for p in trainer.alg.actor.parameters()])
+    """Teacher (actor and encoder) and student (adaptation module) parameters."""
+    modules = (trainer.alg.actor, trainer.distillation.adaptation)
+    return torch.cat([p.detach().flatten() for module in modules for p in module.parameters()])
 
 
 def test_resume_from_a_checkpoint_is_exact(tmp_path):
@@ -56,6 +58,13 @@ def test_run_folder_checkpoints_report_and_resume(tmp_path):
         run_training(config)
     resume_training(run_dir, iterations=3)
     assert load_checkpoint(run_dir / "checkpoints" / "last.pt")["iteration"] == 3
+
+
+def test_a_time_budget_stops_after_the_iteration_that_exceeds_it_and_checkpoints(tmp_path):
+    config = dataclasses.replace(SMALL, iterations=50, max_minutes=1e-6, log_dir=tmp_path, run_name="budget")
+    run_dir = run_training(config)
+    assert load_checkpoint(run_dir / "checkpoints" / "last.pt")["iteration"] == 1
+    assert (run_dir / "report.md").exists()
 
 
 def test_corrupt_and_foreign_checkpoints_are_one_clear_error(tmp_path):
@@ -140,6 +149,8 @@ def test_sigkill_then_resume_equals_an_uninterrupted_run(tmp_path):
     assert a["iteration"] == b["iteration"] == 12
     for key, value in a["ppo"]["actor_state_dict"].items():
         torch.testing.assert_close(b["ppo"]["actor_state_dict"][key], value, rtol=0, atol=0)
+    for key, value in a["student"]["adaptation"].items():
+        torch.testing.assert_close(b["student"]["adaptation"][key], value, rtol=0, atol=0)
     torch.testing.assert_close(b["curriculum"]["sampler"]["weights"], a["curriculum"]["sampler"]["weights"])
 
 

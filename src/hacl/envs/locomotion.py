@@ -385,12 +385,11 @@ class LocomotionEnv:
         self.history[:, -1] = policy
         if len(fill_history):
             self.history[fill_history] = policy[fill_history, None, :]
-        privileged = np.concatenate(
-            [policy_clean, obs_terms.LIN_VEL_SCALE * self.state.lin_vel, self.parameters], axis=1
-        )
+        extrinsics = np.concatenate([obs_terms.LIN_VEL_SCALE * self.state.lin_vel, self.parameters], axis=1)
         return {
             "policy": policy.astype(np.float32),
-            "privileged": privileged.astype(np.float32),
+            "privileged": np.concatenate([policy_clean, extrinsics], axis=1).astype(np.float32),
+            "extrinsics": extrinsics.astype(np.float32),
             "history": self.history.reshape(self.num_envs, -1).astype(np.float32),
         }
 
@@ -442,5 +441,11 @@ class LocomotionEnv:
         self.observations = {k: v.numpy().copy() for k, v in state["observations"].items()}
 
     @property
+    def extrinsics_names(self) -> tuple[str, ...]:
+        """What the teacher's encoder sees: true base velocity and every randomised parameter."""
+        return ("lin_vel_x", "lin_vel_y", "lin_vel_z", *PRIVILEGED_PARAMETERS)
+
+    @property
     def privileged_names(self) -> tuple[str, ...]:
-        return (*obs_terms.POLICY_NAMES, "lin_vel_x", "lin_vel_y", "lin_vel_z", *PRIVILEGED_PARAMETERS)
+        """What the critic sees: the noise-free policy observation and the extrinsics."""
+        return (*obs_terms.POLICY_NAMES, *self.extrinsics_names)

@@ -1,8 +1,9 @@
 """The rsl-rl ``VecEnv`` view of :class:`LocomotionEnv`: torch tensors and a ``TensorDict`` of groups.
 
-Observation groups: ``policy`` (proprioception with noise), ``privileged`` (the clean policy
-observation, true base velocity and every randomised parameter) and ``history`` (the last
-``history_length`` policy observations, for the student).
+Observation groups: ``policy`` (proprioception with noise), ``extrinsics`` (true base velocity and
+every randomised parameter: what the teacher's encoder sees), ``privileged`` (the clean policy
+observation and the extrinsics: the critic's input) and ``history`` (the last ``history_length``
+policy observations, oldest first: the student's input).
 """
 
 from __future__ import annotations

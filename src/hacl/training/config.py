@@ -37,6 +37,20 @@ class PolicyConfig:
     activation: str = "elu"
     init_std: float = 1.0
     obs_normalization: bool = True
+    encoder_hidden_dims: tuple[int, ...] = (64, 32)
+    """The teacher's privileged encoder e(extrinsics) (13 inputs)."""
+    latent_dim: int = 8
+    """Size of the privileged latent z_t the student infers."""
+
+
+@dataclass(frozen=True)
+class StudentConfig:
+    """The adaptation module, trained beside PPO on every rollout (rapid-locomotion style)."""
+
+    hidden_dims: tuple[int, ...] = (128, 64)
+    learning_rate: float = 1e-3
+    num_learning_epochs: int = 1
+    num_mini_batches: int = 4
 
 
 @dataclass(frozen=True)
@@ -52,7 +66,10 @@ class TrainConfig:
     """Further curriculum options as key=value (e.g. weight_rule=centered)."""
     ppo: PPOConfig = field(default_factory=PPOConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
+    student: StudentConfig = field(default_factory=StudentConfig)
     iterations: int = 1500
+    max_minutes: float | None = None
+    """Wall-clock budget of one invocation: stop (checkpoint, report) after the iteration that exceeds it."""
     save_interval: int = 50
     """Iterations between checkpoints (the last iteration is always saved)."""
     seed: int = 0
@@ -63,8 +80,17 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.iterations < 1 or self.save_interval < 1:
             raise HaclError("iterations and save_interval must be >= 1")
-        if min(self.policy.hidden_dims, default=0) < 1:
-            raise HaclError(f"policy.hidden_dims must be positive, got {self.policy.hidden_dims}")
+        if self.max_minutes is not None and self.max_minutes <= 0:
+            raise HaclError(f"max_minutes must be positive, got {self.max_minutes}")
+        for name, dims in (
+            ("policy.hidden_dims", self.policy.hidden_dims),
+            ("policy.encoder_hidden_dims", self.policy.encoder_hidden_dims),
+            ("student.hidden_dims", self.student.hidden_dims),
+        ):
+            if min(dims, default=0) < 1:
+                raise HaclError(f"{name} must be positive, got {dims}")
+        if self.policy.latent_dim < 1 or self.student.num_mini_batches < 1 or self.student.num_learning_epochs < 1:
+            raise HaclError("policy.latent_dim, student.num_mini_batches and student.num_learning_epochs must be >= 1")
         batch = self.env.num_envs * self.ppo.num_steps_per_env
         if batch < self.ppo.num_mini_batches:
             raise HaclError(f"{batch} transitions per iteration cannot fill {self.ppo.num_mini_batches} minibatches")

@@ -1,9 +1,12 @@
-"""PPO training with the curriculum in the loop, resumable exactly from any checkpoint.
+"""PPO training of a teacher and its student with the curriculum in the loop, resumable exactly.
 
 The algorithm is rsl-rl's ``PPO`` (built by ``PPO.construct_algorithm`` from the same config dict its
-``OnPolicyRunner`` takes). The iteration loop is the runner's own, written out here so that each
-iteration can hand its metrics to a ``progress_fn`` (Brax style), log the curriculum's ``stats()``, and
-checkpoint what ``OnPolicyRunner.save`` does not hold: the curriculum, the env's physics state and
+``OnPolicyRunner`` takes), with the teacher's actor a :class:`TeacherActor` (policy observation plus an
+encoded privileged latent). After each PPO update the student's adaptation module learns to infer
+that latent from the rollout's observation histories (:class:`Distillation`). The iteration loop is the
+runner's own, written out here so that each iteration can train the student, hand its metrics to a
+``progress_fn`` (Brax style), log the curriculum's ``stats()``, and checkpoint what
+``OnPolicyRunner.save`` does not hold: the student, the curriculum, the env's physics state and
 buffers, and every RNG — so that ``--resume`` continues bit for bit.
 """
 
@@ -31,13 +34,14 @@ from hacl.errors import HaclError
 from hacl.evaluation.plots import write_report
 from hacl.serialization import plain
 from hacl.training.config import TrainConfig
+from hacl.training.models import Distillation, StudentPolicy, TeacherActor
 
-CHECKPOINT_FORMAT = "hacl-checkpoint-1"
+CHECKPOINT_FORMAT = "hacl-checkpoint-2"
 ProgressFn = Callable[[int, dict[str, float]], None]
 
 
 def rsl_rl_config(config: TrainConfig) -> dict[str, Any]:
-    """The rsl-rl runner/algorithm config dict of a TrainConfig (actor on `policy`, critic on `privileged`)."""
+    """The rsl-rl runner/algorithm config dict: teacher actor on `policy` + `extrinsics`, critic on `privileged`."""
     policy = config.policy
     mlp = {
         "class_name": "MLPModel",
@@ -47,12 +51,18 @@ def rsl_rl_config(config: TrainConfig) -> dict[str, Any]:
     }
     return {
         "num_steps_per_env": config.ppo.num_steps_per_env,
-        "obs_groups": {"actor": ["policy"], "critic": ["privileged"]},
+        "obs_groups": {"actor": ["policy", "extrinsics"], "critic": ["privileged"]},
         "algorithm": {
             "class_name": "PPO",
             **{k: v for k, v in dataclasses.asdict(config.ppo).items() if k != "num_steps_per_env"},
         },
-        "actor": mlp | {"distribution_cfg": {"class_name": "GaussianDistribution", "init_std": policy.init_std}},
+        "actor": mlp
+        | {
+            "class_name": TeacherActor,
+            "encoder_hidden_dims": list(policy.encoder_hidden_dims),
+            "latent_dim": policy.latent_dim,
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": policy.init_std},
+        },
         "critic": dict(mlp),
         "multi_gpu": None,
     }
@@ -76,10 +86,23 @@ class Trainer:
         self.env = HaclVecEnv(env_config, self.curriculum)
         with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models; the run folder has the config
             self.alg: PPO = PPO.construct_algorithm(self.env.get_observations(), self.env, rsl_rl_config(config), "cpu")
+        student = config.student
+        self.distillation = Distillation(
+            self.alg.actor,
+            self.env.get_observations()["history"].shape[-1],
+            student.hidden_dims,
+            student.learning_rate,
+            student.num_learning_epochs,
+            student.num_mini_batches,
+        )
         self.iteration = 0
         self.history: list[dict[str, float]] = []
         self.torch_rng = torch.get_rng_state()
         """This run's torch RNG (action sampling, minibatches), swapped in while it trains."""
+
+    def student_policy(self) -> StudentPolicy:
+        """The deployable policy (proprioceptive history to actions), as a frozen copy."""
+        return self.distillation.student()
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, Any]:
@@ -91,6 +114,7 @@ class Trainer:
             "iteration": self.iteration,
             "ppo": self.alg.save(),
             "learning_rate": self.alg.learning_rate,
+            "student": self.distillation.state_dict(),
             "curriculum": self.curriculum.state_dict(),
             "env": self.env.env.state_dict(),
             "torch_rng": self.torch_rng,
@@ -111,6 +135,7 @@ class Trainer:
             )
         self.alg.load(state["ppo"], None, strict=True)
         self.alg.learning_rate = state["learning_rate"]
+        self.distillation.load_state_dict(state["student"])
         self.curriculum.load_state_dict(state["curriculum"])
         self.env.env.load_state_dict(state["env"])
         self.torch_rng = state["torch_rng"]
@@ -119,12 +144,13 @@ class Trainer:
 
     # ------------------------------------------------------------------ training
     def train(self, until: int, run_dir: Path | None = None, progress_fn: ProgressFn | None = None) -> None:
-        """Train until iteration ``until``, checkpointing into ``run_dir`` (if given) every save_interval."""
+        """Train until iteration ``until`` (or the config's ``max_minutes``), checkpointing into ``run_dir``."""
         writer = SummaryWriter(str(run_dir)) if run_dir is not None else None
         torch.set_rng_state(self.torch_rng)
         obs = self.env.get_observations()
         self.alg.train_mode()
         steps = self.config.ppo.num_steps_per_env
+        deadline = time.perf_counter() + 60 * (self.config.max_minutes or float("inf"))
         while self.iteration < until:
             start = time.perf_counter()
             logs: list[dict[str, float]] = []
@@ -137,8 +163,9 @@ class Trainer:
                 self.alg.compute_returns(obs)
             collect = time.perf_counter() - start
             losses = self.alg.update()
+            losses |= self.distillation.update(self.alg.storage.observations)
             self.iteration += 1
-            metrics = _mean_logs(logs) | {f"loss/{k}": float(v) for k, v in losses.items()}
+            metrics = _mean_logs(logs) | {k if "/" in k else f"loss/{k}": float(v) for k, v in losses.items()}
             metrics |= {f"curriculum/{k}": float(v) for k, v in self.curriculum.stats().items()}
             elapsed = time.perf_counter() - start
             metrics |= {
@@ -155,9 +182,13 @@ class Trainer:
                     writer.add_scalar(key, value, self.iteration)
             if progress_fn is not None:
                 progress_fn(self.iteration, metrics)
-            if run_dir is not None and (self.iteration % self.config.save_interval == 0 or self.iteration == until):
+            out_of_time = time.perf_counter() >= deadline
+            last = self.iteration == until or out_of_time
+            if run_dir is not None and (self.iteration % self.config.save_interval == 0 or last):
                 self.save(run_dir / "checkpoints" / f"iter_{self.iteration:05d}.pt")
                 self.save(run_dir / "checkpoints" / "last.pt")
+            if out_of_time:
+                break
         if writer is not None:
             writer.close()
 
