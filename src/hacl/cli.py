@@ -9,6 +9,8 @@ from typing import Annotated
 import tyro
 
 from hacl.errors import HaclError
+from hacl.evaluation.evaluate import EvalConfig
+from hacl.evaluation.video import PlayConfig
 from hacl.experiments.surrogate import SurrogateComparisonConfig, run_comparison
 
 
@@ -24,7 +26,53 @@ def testbed(config: Annotated[SurrogateComparisonConfig, tyro.conf.arg(name="")]
     print(f"wrote {config.out}/report.md, table.md, results.csv, comparison.png ({len(result['rows'])} rows)")
 
 
-COMMANDS = {"testbed": testbed}
+DEFAULT_EVAL, DEFAULT_PLAY = EvalConfig(), PlayConfig()
+
+
+def evaluate(
+    runs: Annotated[tuple[Path, ...], tyro.conf.Positional],
+    config: Annotated[EvalConfig, tyro.conf.arg(name="")] = DEFAULT_EVAL,
+    out: Path | None = None,
+) -> None:
+    """Evaluate run folders: metrics per command (and terrain, transfer condition), eval.json + eval.md + plots."""
+    from hacl.evaluation.report import evaluate_runs
+
+    results = evaluate_runs(list(runs), config, out)
+    for run, result in zip(runs, results, strict=True):
+        print(f"{run}/eval: eval.md, eval.json, plots (checkpoint iteration {result['iteration']})")
+    if len(runs) > 1:
+        print(f"aggregate over {len(runs)} runs: {out or Path(runs[0]).parent / 'eval_summary'}/eval.md")
+
+
+def play(
+    run: Annotated[Path, tyro.conf.Positional], config: Annotated[PlayConfig, tyro.conf.arg(name="")] = DEFAULT_PLAY
+) -> None:
+    """Run one robot of RUN at a command (--vx/--vy/--wz); --video out.mp4 renders it offscreen."""
+    from hacl.evaluation.video import play as play_run
+
+    result = play_run(run, config)
+    fell = "" if result["fell_at_s"] != result["fell_at_s"] else f", fell at {result['fell_at_s']:.2f} s"
+    print(
+        f"command ({config.vx:g}, {config.vy:g}, {config.wz:g}): {result['seconds_run']:.1f} s run{fell}; "
+        f"achieved vx {result['vx_achieved_second_half']:.2f} m/s over its second half"
+    )
+    if result["video_frames"]:
+        print(f"video: {config.video} ({result['video_frames']} frames at {config.fps} fps)")
+
+
+def export(run: Annotated[Path, tyro.conf.Positional], out: Path | None = None, checkpoint: str = "last.pt") -> None:
+    """Export RUN's student as TorchScript + ONNX + a JSON sidecar (joints, gains, pose, observation layout)."""
+    from hacl.evaluation.export import export_run
+
+    info = export_run(run, out, checkpoint)
+    errors = info["max_abs_error_vs_torch"]
+    print(
+        f"{info['out']}: policy.pt (TorchScript), policy.onnx, policy.json; "
+        f"max |error| vs torch: TorchScript {errors['torchscript']:.1e}, ONNX {errors['onnx']:.1e}"
+    )
+
+
+COMMANDS = {"testbed": testbed, "eval": evaluate, "play": play, "export": export}
 TRAIN_HELP = """usage: hacl train [--preset {default,cpu}] [--resume RUN] [TrainConfig options ...]
 
 Train a policy with PPO and the curriculum in the loop. --preset sets the env count and network

@@ -1,4 +1,4 @@
-"""``fixed_command``: every env gets the same command. Not a curriculum: for evaluation, play and tests."""
+"""``fixed_command``: fixed commands per env. Not a curriculum: for evaluation sweeps, play and tests."""
 
 from __future__ import annotations
 
@@ -6,14 +6,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hacl.curricula.base import Curriculum, register
+from hacl.curricula.base import Curriculum, EnvIds, register
 from hacl.curricula.grid import CommandGrid
+from hacl.errors import HaclError
 
 
 @dataclass(frozen=True)
 class FixedCommandConfig:
-    command: tuple[float, float, float] = (1.0, 0.0, 0.0)
-    """(vx m/s, vy m/s, wz rad/s), used as given (it may lie outside the grid's limits)."""
+    commands: tuple[tuple[float, float, float], ...] = ((1.0, 0.0, 0.0),)
+    """(vx m/s, vy m/s, wz rad/s) rows; env i always gets row i mod len. Used as given (may lie outside the grid)."""
 
 
 @register
@@ -23,20 +24,26 @@ class FixedCommand(Curriculum):
 
     def __init__(self, grid: CommandGrid, config: FixedCommandConfig, seed: int = 0) -> None:
         super().__init__(grid, config, seed)
-        self.command = np.asarray(config.command, dtype=np.float32)
-        self.bin = int(grid.bin_of(self.command)[0])
+        self.commands = np.asarray(config.commands, dtype=np.float32).reshape(-1, 3)
+        if len(self.commands) == 0:
+            raise HaclError("fixed_command needs at least one command")
+        self.command_bins = grid.bin_of(self.commands)
 
     @property
     def half_width(self) -> np.ndarray:
-        return np.maximum(np.abs(self.command), 1e-6)
+        return np.maximum(np.abs(self.commands).max(axis=0), 1e-6)
 
     def probabilities(self) -> np.ndarray:
-        p = np.zeros(self.grid.num_bins)
-        p[self.bin] = 1.0
-        return p
+        p = np.bincount(self.command_bins, minlength=self.grid.num_bins).astype(np.float64)
+        return p / p.sum()
+
+    def sample(self, env_ids: EnvIds) -> tuple[np.ndarray, np.ndarray]:
+        ids = np.arange(env_ids) if isinstance(env_ids, int) else np.asarray(env_ids, dtype=np.int64)
+        rows = ids % len(self.commands)
+        return self.command_bins[rows], self.commands[rows].copy()
 
     def _draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        return np.full(n, self.bin, dtype=np.int64), np.tile(self.command, (n, 1))
+        return self.sample(n)
 
     def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         return None

@@ -45,7 +45,7 @@ class QuadrupedGymEnv(gymnasium.Env):
 
     def _curriculum(self, seed: int) -> Curriculum:
         if self._command is not None:
-            return make_curriculum("fixed_command", command=tuple(self._command))
+            return make_curriculum("fixed_command", commands=(tuple(self._command),))
         return make_curriculum(self._curriculum_name, seed=seed)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

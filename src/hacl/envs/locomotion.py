@@ -254,7 +254,7 @@ class LocomotionEnv:
         sensordata = self.batch.bind("sensordata")
         joint_torques = np.nan_to_num(self.batch.bind("actuator_force"))
         self.state = state = obs_terms.read_state(self.qpos, self.qvel)
-        body_contact = np.concatenate([sensordata[:, [self.sensor_trunk]], sensordata[:, self.sensor_thighs]], axis=1)
+        body_contact = self.body_contact_forces()
         foot_contact = sensordata[:, self.sensor_feet] > 1.0
 
         scales, sigma = cfg.rewards, cfg.rewards.tracking_sigma
@@ -316,6 +316,11 @@ class LocomotionEnv:
         self.observations = self._observe(fill_history=done_ids)
         self.timings["observe"] += time.perf_counter() - now
         return StepResult(self.observations, rewards, dones, time_outs & ~terminated, log)
+
+    def body_contact_forces(self) -> np.ndarray:
+        """(n, 5) normal contact force on the trunk and the four thighs (touch sensors), N."""
+        sensordata = self.batch.bind("sensordata")
+        return np.concatenate([sensordata[:, [self.sensor_trunk]], sensordata[:, self.sensor_thighs]], axis=1)
 
     def _finite_state(self) -> np.ndarray:
         """Per env: are qpos and qvel all finite."""

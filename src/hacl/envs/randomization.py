@@ -55,6 +55,8 @@ class RandomizationConfig:
     kd_factor: tuple[float, float] = (0.9, 1.1)
     max_latency_steps: int = 1
     """Largest action delay, in control steps (20 ms each)."""
+    min_latency_steps: int = 0
+    """Smallest action delay (raised above the training range by the sim-to-sim transfer check)."""
 
     def __post_init__(self) -> None:
         for name in ("friction", "restitution", "added_mass", "motor_strength", "kp_factor", "kd_factor"):
@@ -65,8 +67,8 @@ class RandomizationConfig:
             raise HaclError("randomization: friction, motor_strength and kp_factor must stay positive")
         if not self.restitution[0] >= 0 and self.restitution[1] <= 1:
             raise HaclError("randomization.restitution must lie in [0, 1]")
-        if self.max_latency_steps < 0 or self.com_offset < 0:
-            raise HaclError("randomization: max_latency_steps and com_offset must be >= 0")
+        if not 0 <= self.min_latency_steps <= self.max_latency_steps or self.com_offset < 0:
+            raise HaclError("randomization: need 0 <= min_latency_steps <= max_latency_steps and com_offset >= 0")
 
 
 def sample_parameters(config: RandomizationConfig, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -83,5 +85,5 @@ def sample_parameters(config: RandomizationConfig, n: int, rng: np.random.Genera
     out[:, 6] = rng.uniform(*config.motor_strength, n)
     out[:, 7] = rng.uniform(*config.kp_factor, n)
     out[:, 8] = rng.uniform(*config.kd_factor, n)
-    out[:, 9] = rng.integers(0, config.max_latency_steps + 1, n)
+    out[:, 9] = rng.integers(config.min_latency_steps, config.max_latency_steps + 1, n)
     return out

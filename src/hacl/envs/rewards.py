@@ -89,3 +89,23 @@ def feet_air_time(first_contact: np.ndarray, air_time: np.ndarray, command_xy: n
     """legged_gym's air-time term: at touch-down, reward ``air_time - target``; nothing when standing still."""
     reward = np.sum((air_time - target) * first_contact, axis=1)
     return reward * (np.linalg.norm(command_xy, axis=1) > 0.1)
+
+
+def base_height(height: np.ndarray, target: float) -> np.ndarray:
+    """Squared deviation of the trunk's height above the ground from its standing height."""
+    return (height - target) ** 2
+
+
+def dof_vel(joint_vel: np.ndarray) -> np.ndarray:
+    """Joint velocities squared."""
+    return np.sum(joint_vel**2, axis=1)
+
+
+def dof_vel_limits(joint_vel: np.ndarray, limits: np.ndarray, soft: float = 1.0) -> np.ndarray:
+    """How far joint speeds go past ``soft`` x their limits (rad/s)."""
+    return np.sum(np.clip(np.abs(joint_vel) - soft * limits, 0.0, None), axis=1)
+
+
+def torque_limits(joint_torques: np.ndarray, limits: np.ndarray, soft: float = 0.9) -> np.ndarray:
+    """How far joint torques go past ``soft`` x their limits (N m); the servos clamp at the limit itself."""
+    return np.sum(np.clip(np.abs(joint_torques) - soft * limits, 0.0, None), axis=1)

@@ -89,6 +89,14 @@ def heightfield(kind: str, config: TerrainConfig) -> np.ndarray:
 def add_terrains(spec: mujoco.MjSpec, config: TerrainConfig) -> dict[str, str]:
     """Add one geom per terrain kind used; returns kind -> geom name."""
     names = {}
+    texture = spec.add_texture(name="checker", type=mujoco.mjtTexture.mjTEXTURE_2D, width=256, height=256)
+    texture.builtin = mujoco.mjtBuiltin.mjBUILTIN_CHECKER
+    texture.rgb1, texture.rgb2 = (0.62, 0.62, 0.66), (0.42, 0.42, 0.46)
+    material = spec.add_material(name="checker", texrepeat=(1.0, 1.0), texuniform=True)
+    material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "checker"  # 1 m squares: speed is visible in videos
+    spec.worldbody.add_light(
+        name="sun", pos=(0.0, 0.0, 10.0), dir=(0.3, 0.3, -1.0), type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    )
     for kind in dict.fromkeys(config.kinds):
         name = f"terrain_{kind}"
         if kind in HEIGHTFIELDS:
@@ -105,7 +113,10 @@ def add_terrains(spec: mujoco.MjSpec, config: TerrainConfig) -> dict[str, str]:
                 geom.quat = (np.cos(-angle / 2), 0.0, np.sin(-angle / 2), 0.0)  # uphill along +x
         geom.contype, geom.conaffinity = WORLD_CONTYPE, 0
         geom.friction = (0.01, 0.005, 0.0001)  # the feet carry the friction (see module doc)
-        geom.rgba = (0.45, 0.5, 0.45, 1) if kind in HEIGHTFIELDS else (0.55, 0.55, 0.6, 1)
+        if kind in HEIGHTFIELDS:
+            geom.rgba = (0.45, 0.5, 0.45, 1)
+        else:
+            geom.material = "checker"
         names[kind] = name
     return names
 

@@ -68,7 +68,8 @@ def rsl_rl_config(config: TrainConfig) -> dict[str, Any]:
     }
 
 
-def _make_curriculum(config: TrainConfig):
+def curriculum_for(config: TrainConfig):
+    """The run's curriculum, as configured (fresh state)."""
     name, options = parse_sampler(f"{config.curriculum}:{','.join(config.curriculum_options)}")
     if name == "hacl":
         options.setdefault("predictor", config.predictor)
@@ -82,7 +83,7 @@ class Trainer:
         self.config = config
         torch.manual_seed(config.seed)
         env_config = dataclasses.replace(config.env, seed=config.seed)
-        self.curriculum = _make_curriculum(config)
+        self.curriculum = curriculum_for(config)
         self.env = HaclVecEnv(env_config, self.curriculum)
         with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models; the run folder has the config
             self.alg: PPO = PPO.construct_algorithm(self.env.get_observations(), self.env, rsl_rl_config(config), "cpu")
@@ -207,7 +208,10 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
         raise HaclError(f"no checkpoint at {path}") from None
     except Exception:
         raise HaclError(f"{path} is not a readable hacl checkpoint (corrupt, or not a torch file)") from None
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+    found = state.get("format") if isinstance(state, dict) else None
+    if isinstance(found, str) and found.startswith("hacl-checkpoint-") and found != CHECKPOINT_FORMAT:
+        raise HaclError(f"{path} was written by another hacl version ({found}; this one reads {CHECKPOINT_FORMAT})")
+    if found != CHECKPOINT_FORMAT:
         raise HaclError(f"{path} is not a hacl checkpoint")
     return state
 

@@ -1,0 +1,246 @@
+"""``hacl eval``: deterministic evaluation episodes at fixed commands, the paper's metrics, tables and plots.
+
+Each evaluation builds a fresh env (the run's robot and DR, no pushes, no staggered starts, no
+curriculum) in which env ``i`` holds command ``i mod len(commands)`` for ``duration_s``; the policy acts
+deterministically. An episode succeeds if it never falls, tips over or touches the ground with trunk
+or thighs. Velocities, CoT, S and drift are taken over its steady part (from ``steady_from_s`` until
+the end, or until it failed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from hacl.curricula import make_curriculum
+from hacl.envs.config import EnvConfig
+from hacl.envs.locomotion import LocomotionEnv
+from hacl.envs.terrains import TERRAINS, terrain_height
+from hacl.errors import HaclError
+from hacl.evaluation import metrics
+from hacl.evaluation.statistics import mean_ci, proportion_ci
+
+Policy = Callable[[dict[str, np.ndarray]], np.ndarray]
+"""Numpy observation groups of all envs to their actions (n, 12)."""
+
+TRANSFER_CONDITIONS: dict[str, dict[str, object]] = {
+    "latency_60ms": {"min_latency_steps": 3, "max_latency_steps": 3},
+    "friction_0.3": {"friction": (0.3, 0.3)},
+    "payload_5kg": {"added_mass": (5.0, 5.0)},
+    "motors_75pct": {"motor_strength": (0.75, 0.75)},
+    "all_four": {
+        "min_latency_steps": 3,
+        "max_latency_steps": 3,
+        "friction": (0.3, 0.3),
+        "added_mass": (5.0, 5.0),
+        "motor_strength": (0.75, 0.75),
+    },
+}
+"""Sim-to-sim transfer: each beyond the training ranges (latency 0-20 ms, friction 0.5-1.25, payload -1..3 kg,
+motor strength 0.9-1.1), on top of the run's own randomisation."""
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """What ``hacl eval`` runs."""
+
+    vx: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0)
+    """Commanded forward velocities (m/s) of the sweep (vy = wz = 0)."""
+    wz: tuple[float, ...] = (1.0, 2.0, 3.0)
+    """Commanded yaw rates (rad/s) of the sweep (vx = vy = 0)."""
+    episodes: int = 8
+    """Episodes per command and seed."""
+    seeds: tuple[int, ...] = (0,)
+    duration_s: float = 10.0
+    steady_from_s: float = 3.0
+    """Start of the steady part: the robot starts from standing and must first accelerate."""
+    policy: Literal["student", "teacher"] = "student"
+    """student: the deployable policy (history only); teacher: with the privileged parameters."""
+    terrains: tuple[str, ...] = ("flat",)
+    """Terrains to evaluate on ("all": every terrain of the study)."""
+    transfer: bool = False
+    """Also evaluate under the out-of-range conditions of TRANSFER_CONDITIONS."""
+    checkpoint: str = "last.pt"
+    """Checkpoint file under RUN/checkpoints/."""
+
+    def __post_init__(self) -> None:
+        if self.episodes < 1 or not self.seeds or not (self.vx or self.wz):
+            raise HaclError("eval needs episodes >= 1, at least one seed and at least one command")
+        if not 0 <= self.steady_from_s < self.duration_s:
+            raise HaclError(f"steady_from_s must lie in [0, duration_s), got {self.steady_from_s}")
+        unknown = set(self.terrains) - set(TERRAINS) - {"all"}
+        if unknown:
+            raise HaclError(f"unknown terrain(s) {sorted(unknown)} (known: {', '.join(TERRAINS)}, all)")
+
+    @property
+    def terrain_list(self) -> tuple[str, ...]:
+        return TERRAINS if "all" in self.terrains else self.terrains
+
+    @property
+    def commands(self) -> np.ndarray:
+        rows = [(v, 0.0, 0.0) for v in self.vx] + [(0.0, 0.0, w) for w in self.wz]
+        return np.asarray(rows, dtype=np.float64)
+
+
+@dataclass
+class Trajectory:
+    """What one evaluation rollout recorded, (steps, envs, ...) arrays at the control rate."""
+
+    commands: np.ndarray
+    lin_vel: np.ndarray
+    """Body frame."""
+    ang_vel: np.ndarray
+    world_vel_xy: np.ndarray
+    yaw: np.ndarray
+    power: np.ndarray
+    """Positive mechanical power sum_j max(tau qdot, 0), W."""
+    joint_pos: np.ndarray
+    penalties: dict[str, np.ndarray]
+    alive: np.ndarray
+    """(steps, envs): the episode has not failed up to and including this step."""
+    mass: np.ndarray
+    dt: float
+
+
+def eval_env_config(base: EnvConfig, num_envs: int, terrain: str, seed: int, duration_s: float) -> EnvConfig:
+    """The run's env for evaluation: no pushes, no staggered starts, one terrain, no time-out before the end."""
+    return dataclasses.replace(
+        base,
+        num_envs=num_envs,
+        seed=seed,
+        stagger_episodes=False,
+        push_interval_s=0.0,
+        command_resample_s=None,
+        episode_length_s=duration_s + 1.0,
+        terrain=dataclasses.replace(base.terrain, kinds=(terrain,)),
+        solver=dataclasses.replace(base.solver, nthread=0),
+    )
+
+
+def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duration_s: float) -> Trajectory:
+    """Run every env of ``env_config`` at its fixed command for ``duration_s``, recording the metrics' inputs."""
+    table = tuple(tuple(float(c) for c in row) for row in commands)
+    env = LocomotionEnv(env_config, make_curriculum("fixed_command", commands=table))
+    n, steps = env.num_envs, round(duration_s / env.dt)
+    robot, kind = env.robot, env_config.terrain.kinds[0]
+    record: dict[str, list[np.ndarray]] = {k: [] for k in ("lin_vel", "ang_vel", "vel", "yaw", "power", "q", "alive")}
+    penalties: dict[str, list[np.ndarray]] = {}
+    alive = np.ones(n, dtype=bool)
+    mass = np.asarray(env.batch.expand("body_mass")).sum(axis=1)
+    for _ in range(steps):
+        result = env.step(policy(env.observations))
+        alive &= ~(result.dones & ~result.time_outs)
+        state = env.state
+        torques = np.nan_to_num(env.batch.bind("actuator_force"))
+        contacts = env.body_contact_forces()
+        height = env.qpos[:, 2] - terrain_height(kind, env.qpos[:, :2], env_config.terrain)
+        step_penalties = metrics.stability_penalties(
+            state.gravity,
+            height,
+            state.lin_vel,
+            state.ang_vel,
+            state.joint_pos,
+            state.joint_vel,
+            torques,
+            contacts,
+            robot,
+        )
+        for name, value in step_penalties.items():
+            penalties.setdefault(name, []).append(value)
+        quat = env.qpos[:, 3:7]
+        record["yaw"].append(
+            np.arctan2(
+                2 * (quat[:, 0] * quat[:, 3] + quat[:, 1] * quat[:, 2]), 1 - 2 * (quat[:, 2] ** 2 + quat[:, 3] ** 2)
+            )
+        )
+        record["lin_vel"].append(state.lin_vel)
+        record["ang_vel"].append(state.ang_vel)
+        record["vel"].append(env.qvel[:, :2].copy())
+        record["power"].append(metrics.positive_power(torques, state.joint_vel))
+        record["q"].append(state.joint_pos)
+        record["alive"].append(alive.copy())
+    return Trajectory(
+        commands=env.commands.copy(),
+        lin_vel=np.stack(record["lin_vel"]),
+        ang_vel=np.stack(record["ang_vel"]),
+        world_vel_xy=np.stack(record["vel"]),
+        yaw=np.stack(record["yaw"]),
+        power=np.stack(record["power"]),
+        joint_pos=np.stack(record["q"]),
+        penalties={k: np.stack(v) for k, v in penalties.items()},
+        alive=np.stack(record["alive"]),
+        mass=mass,
+        dt=env.dt,
+    )
+
+
+def episode_metrics(traj: Trajectory, steady_from_s: float) -> dict[str, np.ndarray]:
+    """Per-episode metrics (one value per env) over the steady part of each episode."""
+    steps = traj.alive.shape[0]
+    steady = (np.arange(steps) * traj.dt >= steady_from_s)[:, None] & traj.alive
+    world = traj.world_vel_xy
+    distance = np.sum(np.where(steady, np.linalg.norm(world, axis=-1), 0.0), axis=0) * traj.dt
+    displacement = np.sum(np.where(steady[..., None], world, 0.0), axis=0) * traj.dt
+    first = np.argmax(steady, axis=0)
+    heading = traj.yaw[first, np.arange(traj.yaw.shape[1])]
+    lateral = -np.sin(heading) * displacement[:, 0] + np.cos(heading) * displacement[:, 1]
+    return {
+        "vx_command": traj.commands[:, 0],
+        "wz_command": traj.commands[:, 2],
+        "success": traj.alive[-1].astype(np.float64),
+        "vx_achieved": metrics.masked_mean(traj.lin_vel[..., 0], steady),
+        "vy_achieved": metrics.masked_mean(traj.lin_vel[..., 1], steady),
+        "wz_achieved": metrics.masked_mean(traj.ang_vel[..., 2], steady),
+        "cost_of_transport": metrics.cost_of_transport(traj.power, traj.dt, traj.mass, distance, steady),
+        "stability": metrics.stability_score(traj.penalties, steady),
+        "lateral_drift_m": np.where(steady.any(axis=0), np.abs(lateral), np.nan),
+        "distance_m": distance,
+    }
+
+
+METRICS = ("success", "vx_achieved", "wz_achieved", "vy_achieved", "cost_of_transport", "stability", "lateral_drift_m")
+
+
+def summarize(per_episode: dict[str, np.ndarray], commands: np.ndarray) -> list[dict[str, float]]:
+    """One row per command: mean and 95 % CI of each metric over its episodes (success: Wilson interval)."""
+    rows = []
+    for vx, _, wz in commands:
+        pick = (per_episode["vx_command"] == vx) & (per_episode["wz_command"] == wz)
+        row: dict[str, float] = {"vx_command": float(vx), "wz_command": float(wz), "episodes": int(pick.sum())}
+        for name in METRICS:
+            values = per_episode[name][pick]
+            if name == "success":
+                low, high = proportion_ci(int(values.sum()), len(values))
+                row |= {"success": float(values.mean()), "success_ci_low": low, "success_ci_high": high}
+                continue
+            finite = values[np.isfinite(values)]
+            mean, half = mean_ci(finite) if len(finite) else (float("nan"), float("nan"))
+            row |= {name: mean, f"{name}_ci": half, f"{name}_n": len(finite)}
+        rows.append(row)
+    return rows
+
+
+def evaluate_policy(
+    policy: Policy, env_config: EnvConfig, config: EvalConfig, terrain: str = "flat", condition: str = "nominal"
+) -> tuple[dict[str, np.ndarray], Trajectory]:
+    """Every seed of ``config`` on one terrain and condition: per-episode metrics (concatenated) and the last trace."""
+    commands = config.commands
+    randomization = env_config.randomization
+    if condition != "nominal":
+        randomization = dataclasses.replace(randomization, enabled=True, **TRANSFER_CONDITIONS[condition])
+    per_seed = []
+    for seed in config.seeds:
+        env = eval_env_config(env_config, len(commands) * config.episodes, terrain, seed, config.duration_s)
+        traj = rollout(policy, dataclasses.replace(env, randomization=randomization), commands, config.duration_s)
+        per_seed.append(episode_metrics(traj, config.steady_from_s))
+    return {k: np.concatenate([m[k] for m in per_seed]) for k in per_seed[0]}, traj
+
+
+def write_json(path: Path, data: object) -> None:
+    path.write_text(json.dumps(data, indent=2, allow_nan=True) + "\n")

@@ -1,0 +1,123 @@
+"""``hacl export RUN``: the student as TorchScript and ONNX, with the JSON sidecar a robot-side runner needs.
+
+The exported function is ``actions = policy(history)``: ``history`` is (batch, h * 45) float32, the last
+h policy observations oldest first, each laid out as ``observation.names`` with its scales applied;
+joint targets are ``default_pose + action_scale * actions`` (radians, joint order as listed), tracked by
+a PD loop with the listed gains at the listed rate. Both files are checked against the torch policy
+on random inputs before they are reported.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import logging
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from hacl.envs.observations import ANG_VEL_SCALE, COMMAND_SCALE, DOF_VEL_SCALE, POLICY_NAMES
+from hacl.errors import HaclError
+from hacl.robots import get_robot
+from hacl.training.policies import example_observations, load_policies
+
+TOLERANCE = 1e-5
+
+
+def sidecar(policies, checkpoint: Path) -> dict[str, Any]:
+    """Everything besides the weights that running the policy on a robot needs."""
+    config = policies.config
+    env = config.env
+    robot = get_robot(env.robot)
+    return {
+        "robot": robot.name,
+        "checkpoint": str(checkpoint),
+        "iteration": policies.iteration,
+        "input": {
+            "name": "history",
+            "shape": ["batch", env.history_length * len(POLICY_NAMES)],
+            "layout": f"{env.history_length} frames of the observation below, oldest first, newest last",
+        },
+        "output": {"name": "actions", "shape": ["batch", 12], "clip": env.action_clip},
+        "observation": {
+            "names": list(POLICY_NAMES),
+            "scales": {
+                "projected_gravity": 1.0,
+                "commands (vx, vy, wz)": COMMAND_SCALE.tolist(),
+                "dof_pos (minus default_pose)": 1.0,
+                "dof_vel": DOF_VEL_SCALE,
+                "last_actions": 1.0,
+                "base_ang_vel (body frame)": ANG_VEL_SCALE,
+            },
+            "frames": "trunk frame x forward, y left, z up; gravity is the unit vector (0, 0, -1) when level",
+        },
+        "joint_names": list(robot.joint_names),
+        "default_pose": list(robot.default_pose),
+        "action_scale": robot.action_scale,
+        "joint_target": "default_pose + action_scale * actions",
+        "kp": robot.kp,
+        "kd": robot.kd,
+        "torque_limits": list(robot.torque_limits),
+        "control_hz": 1.0 / env.control_dt,
+        "pd_hz": 1.0 / env.sim_dt,
+        "history_length": env.history_length,
+        "action_latency_trained_steps": [env.randomization.min_latency_steps, env.randomization.max_latency_steps],
+    }
+
+
+def export_run(run_dir: Path, out: Path | None = None, checkpoint: str = "last.pt") -> dict[str, Any]:
+    """Write policy.pt (TorchScript), policy.onnx and policy.json into ``out`` (default RUN/export)."""
+    path = Path(run_dir) / "checkpoints" / checkpoint
+    policies = load_policies(path)
+    out = Path(out) if out is not None else Path(run_dir) / "export"
+    out.mkdir(parents=True, exist_ok=True)
+    student = policies.student.eval()
+    example = example_observations(policies.config, 4)["history"]
+
+    with warnings.catch_warnings():  # TorchScript is deprecated in torch but still what libtorch deployments load
+        warnings.simplefilter("ignore", DeprecationWarning)
+        scripted = torch.jit.script(student)
+    scripted.save(str(out / "policy.pt"))
+    onnx_log = logging.getLogger("torch.onnx")
+    level = onnx_log.level
+    onnx_log.setLevel(logging.ERROR)  # the exporter logs every optional op library it does not find
+    with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(
+            student,
+            (example,),
+            str(out / "policy.onnx"),
+            input_names=["history"],
+            output_names=["actions"],
+            dynamic_shapes={"history": {0: torch.export.Dim("batch", min=1)}},
+            dynamo=True,
+        )
+    onnx_log.setLevel(level)
+    errors = check_exports(student, out / "policy.pt", out / "policy.onnx", example.shape[-1])
+    info = sidecar(policies, path) | {"max_abs_error_vs_torch": errors}
+    (out / "policy.json").write_text(json.dumps(info, indent=2) + "\n")
+    return info | {"out": str(out)}
+
+
+def check_exports(student: torch.nn.Module, torchscript: Path, onnx: Path, input_dim: int) -> dict[str, float]:
+    """Largest |exported - torch| over random inputs of several batch sizes; fails if above TOLERANCE."""
+    import onnxruntime
+
+    loaded = torch.jit.load(str(torchscript))
+    session = onnxruntime.InferenceSession(str(onnx), providers=["CPUExecutionProvider"])
+    generator = torch.Generator().manual_seed(0)
+    errors = {"torchscript": 0.0, "onnx": 0.0}
+    for batch in (1, 7, 64):
+        history = torch.randn(batch, input_dim, generator=generator)
+        with torch.no_grad():
+            reference = student(history).numpy()
+            errors["torchscript"] = max(errors["torchscript"], float(np.abs(loaded(history).numpy() - reference).max()))
+        result = session.run(["actions"], {"history": history.numpy()})[0]
+        errors["onnx"] = max(errors["onnx"], float(np.abs(result - reference).max()))
+    if max(errors.values()) > TOLERANCE:
+        raise HaclError(f"exported policy differs from the torch policy by {errors} (tolerance {TOLERANCE})")
+    return errors

@@ -1,0 +1,242 @@
+"""``hacl eval RUN [RUN ...]``: evaluate runs, write eval.json + eval.md + plots, aggregate over runs (seeds)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hacl.curricula.base import Curriculum
+from hacl.evaluation import metrics, plots
+from hacl.evaluation.evaluate import METRICS, TRANSFER_CONDITIONS, EvalConfig, evaluate_policy, summarize, write_json
+from hacl.evaluation.statistics import mean_ci
+from hacl.serialization import plain
+from hacl.training.config import TrainConfig
+from hacl.training.policies import load_policies
+from hacl.training.trainer import curriculum_for, load_checkpoint
+
+COT_NOTE = (
+    "CoT (eq. 16) uses the positive mechanical power sum_j max(tau_j qdot_j, 0) at the 50 Hz control rate, "
+    "the robot's total mass including payload, and the trunk's horizontal path length (NaN under 0.1 m)."
+)
+S_NOTE = "S (eq. 17) = -(1/N) sum_i sum_k W_k p_k(i) over the steady steps: 0 is best; the W_k are listed."
+
+
+def top_speed(rows: list[dict[str, float]], min_success: float = 0.5) -> dict[str, float]:
+    """The forward-sweep row with the highest achieved vx among those with success >= min_success."""
+    forward = [
+        r for r in rows if r["wz_command"] == 0 and r["success"] >= min_success and math.isfinite(r["vx_achieved"])
+    ]
+    return max(forward, key=lambda r: r["vx_achieved"]) if forward else {}
+
+
+def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> dict[str, Any]:
+    """Evaluate one run folder's checkpoint; write ``eval.json``, ``eval.md`` and plots into ``out`` (RUN/eval)."""
+    run_dir = Path(run_dir)
+    checkpoint = run_dir / "checkpoints" / config.checkpoint
+    policies = load_policies(checkpoint)  # a missing or foreign checkpoint fails here, before anything is written
+    out = Path(out) if out is not None else run_dir / "eval"
+    out.mkdir(parents=True, exist_ok=True)
+
+    def act(observations: dict[str, np.ndarray]) -> np.ndarray:
+        return policies.act(observations, config.policy)
+
+    env_config = policies.config.env
+    results: dict[str, dict[str, list[dict[str, float]]]] = {}
+    traces = {}
+    conditions = ["nominal", *(TRANSFER_CONDITIONS if config.transfer else ())]
+    for terrain in config.terrain_list:
+        results[terrain] = {}
+        for condition in conditions if terrain == config.terrain_list[0] else ["nominal"]:
+            per_episode, trace = evaluate_policy(act, env_config, config, terrain, condition)
+            results[terrain][condition] = summarize(per_episode, config.commands)
+            if condition == "nominal":
+                traces[terrain] = trace
+    result = {
+        "run": str(run_dir),
+        "checkpoint": str(checkpoint),
+        "iteration": policies.iteration,
+        "robot": env_config.robot,
+        "curriculum": policies.config.curriculum,
+        "seed": policies.config.seed,
+        "eval_config": plain(config),
+        "stability_weights": metrics.weights_table(),
+        "notes": [COT_NOTE, S_NOTE],
+        "results": results,
+    }
+    write_json(out / "eval.json", result)
+    first = config.terrain_list[0]
+    plots.plot_commanded_vs_achieved(results[first]["nominal"], out / "commanded_vs_achieved.png")
+    plots.plot_traces(traces[first], out / "tracking_traces.png", out / "joints_high_speed.png")
+    history = load_checkpoint(checkpoint)["history"]
+    plots.plot_range_expansion(history, out / "range_expansion.png")
+    plots.plot_learning_curves(history, out / "learning_curves.png")
+    plots.plot_bin_heatmaps(checkpoint_curricula(run_dir, policies.config), out / "bin_probabilities.png")
+    (out / "eval.md").write_text(markdown(result))
+    return result
+
+
+def checkpoint_curricula(run_dir: Path, config: TrainConfig, count: int = 4) -> list[tuple[int, Curriculum]]:
+    """The curriculum as it was at up to ``count`` evenly spaced checkpoints of a run (the last included)."""
+    paths = sorted((Path(run_dir) / "checkpoints").glob("iter_*.pt"))
+    picked = [paths[i] for i in sorted({round(x) for x in np.linspace(0, len(paths) - 1, min(count, len(paths)))})]
+    curricula = []
+    for path in picked:
+        state = load_checkpoint(path)
+        curriculum = curriculum_for(config)
+        curriculum.load_state_dict(state["curriculum"])
+        curricula.append((int(state["iteration"]), curriculum))
+    return curricula
+
+
+def _cell(row: dict[str, float], name: str, digits: int = 2) -> str:
+    mean, half = row.get(name, float("nan")), row.get(f"{name}_ci", float("nan"))
+    if not math.isfinite(mean):
+        return "–"
+    return f"{mean:.{digits}f} ± {half:.{digits}f}" if math.isfinite(half) else f"{mean:.{digits}f}"
+
+
+def _success(row: dict[str, float]) -> str:
+    return f"{100 * row['success']:.0f} % [{100 * row['success_ci_low']:.0f}, {100 * row['success_ci_high']:.0f}]"
+
+
+def command_table(rows: list[dict[str, float]]) -> list[str]:
+    lines = [
+        "| command | episodes | success [95 % CI] | achieved vx (m/s) | achieved wz (rad/s) | CoT | S | drift (m) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        command = f"vx {r['vx_command']:g}" if r["wz_command"] == 0 else f"wz {r['wz_command']:g}"
+        lines.append(
+            f"| {command} | {r['episodes']} | {_success(r)} | {_cell(r, 'vx_achieved')} | {_cell(r, 'wz_achieved')} "
+            f"| {_cell(r, 'cost_of_transport')} | {_cell(r, 'stability', 3)} | {_cell(r, 'lateral_drift_m')} |"
+        )
+    return lines
+
+
+def markdown(result: dict[str, Any]) -> str:
+    config = result["eval_config"]
+    results = result["results"]
+    terrains = list(results)
+    lines = [
+        f"# Evaluation of `{result['run']}`",
+        "",
+        f"{result['robot']}, curriculum `{result['curriculum']}`, training seed {result['seed']}, checkpoint iteration "
+        f"{result['iteration']}; {config['policy']} policy, deterministic; {config['episodes']} episodes per command "
+        f"and seed, seeds {config['seeds']}, {config['duration_s']} s each, "
+        f"steady part from {config['steady_from_s']} s; "
+        "the run's domain randomisation, no pushes. Mean ± 95 % CI over episodes.",
+        "",
+        f"## Command sweep ({terrains[0]})",
+        "",
+        *command_table(results[terrains[0]]["nominal"]),
+        "",
+        "![commanded vs achieved](commanded_vs_achieved.png)",
+        "",
+    ]
+    if len(terrains) > 1:
+        flat = top_speed(results["flat"]["nominal"]) if "flat" in results else {}
+        lines += [
+            "## Terrains",
+            "",
+            "Top speed: the highest mean achieved vx over the sweep among commands with success ≥ 50 %.",
+            "",
+            "| terrain | top speed (m/s) | at command | success [95 % CI] | vs flat | drift (m) | S |",
+            "| --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        for terrain in terrains:
+            top = top_speed(results[terrain]["nominal"])
+            if not top:
+                lines.append(f"| {terrain} | – | – | no command with success ≥ 50 % | – | – | – |")
+                continue
+            relative = f"{100 * top['vx_achieved'] / flat['vx_achieved']:.0f} %" if flat else "–"
+            lines.append(
+                f"| {terrain} | {_cell(top, 'vx_achieved')} | {top['vx_command']:g} | {_success(top)} | {relative} "
+                f"| {_cell(top, 'lateral_drift_m')} | {_cell(top, 'stability', 3)} |"
+            )
+        lines.append("")
+    conditions = [c for c in results[terrains[0]] if c != "nominal"]
+    if conditions:
+        lines += [
+            f"## Sim-to-sim transfer ({terrains[0]}; conditions outside the training ranges)",
+            "",
+            "| condition | top speed (m/s) | at command | success at that command | mean success over the sweep |",
+            "| --- | --- | --- | --- | --- |",
+        ]
+        for condition in ["nominal", *conditions]:
+            rows = results[terrains[0]][condition]
+            top = top_speed(rows)
+            sweep = np.mean([r["success"] for r in rows])
+            if top:
+                lines.append(
+                    f"| {condition} | {_cell(top, 'vx_achieved')} | {top['vx_command']:g} | {_success(top)} "
+                    f"| {100 * sweep:.0f} % |"
+                )
+            else:
+                lines.append(f"| {condition} | – | – | – | {100 * sweep:.0f} % |")
+        lines.append("")
+    weights = ", ".join(f"{k} {v:g}" for k, v in result["stability_weights"].items())
+    lines += [
+        "## Plots",
+        "",
+        "![velocity tracking](tracking_traces.png) ![joints at high speed](joints_high_speed.png)",
+        "![range expansion](range_expansion.png) ![bin probabilities](bin_probabilities.png)",
+        "![learning curves](learning_curves.png)",
+        "",
+        "## Definitions",
+        "",
+        f"- {COT_NOTE}",
+        f"- {S_NOTE} Weights W_k: {weights}.",
+        "- Success: no fall, no tip-over (tilt > 1 rad), no trunk or thigh contact with the ground for the whole "
+        "episode; 95 % Wilson interval. Drift: displacement perpendicular to the heading at the start of the steady "
+        "part.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def aggregate(results: list[dict[str, Any]], out: Path) -> dict[str, Any]:
+    """Across runs (training seeds): per command, mean ± 95 % CI of the runs' means; eval.json + eval.md in out."""
+    out.mkdir(parents=True, exist_ok=True)
+    first = results[0]
+    terrain = next(iter(first["results"]))
+    rows = []
+    for i, row in enumerate(first["results"][terrain]["nominal"]):
+        merged: dict[str, float] = {k: row[k] for k in ("vx_command", "wz_command")}
+        merged["episodes"] = sum(r["results"][terrain]["nominal"][i]["episodes"] for r in results)
+        for name in METRICS:
+            values = np.array([r["results"][terrain]["nominal"][i][name] for r in results], dtype=np.float64)
+            values = values[np.isfinite(values)]
+            mean, half = mean_ci(values) if len(values) else (float("nan"), float("nan"))
+            merged |= {name: mean, f"{name}_ci": half, f"{name}_n": len(values)}
+        rows.append(merged)
+    summary = {"runs": [r["run"] for r in results], "terrain": terrain, "rows": rows}
+    write_json(out / "eval.json", summary)
+    lines = [
+        f"# Evaluation over {len(results)} runs ({terrain})",
+        "",
+        "Runs: " + ", ".join(f"`{r['run']}` (seed {r['seed']}, iteration {r['iteration']})" for r in results),
+        "",
+        "Each cell: mean ± 95 % CI (Student t) over the runs' own means; success as a mean rate over runs.",
+        "",
+        "| command | achieved vx (m/s) | achieved wz (rad/s) | success | CoT | S | drift (m) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        command = f"vx {r['vx_command']:g}" if r["wz_command"] == 0 else f"wz {r['wz_command']:g}"
+        lines.append(
+            f"| {command} | {_cell(r, 'vx_achieved')} | {_cell(r, 'wz_achieved')} | {_cell(r, 'success')} "
+            f"| {_cell(r, 'cost_of_transport')} | {_cell(r, 'stability', 3)} | {_cell(r, 'lateral_drift_m')} |"
+        )
+    (out / "eval.md").write_text("\n".join(lines) + "\n")
+    return summary
+
+
+def evaluate_runs(run_dirs: list[Path], config: EvalConfig, out: Path | None = None) -> list[dict[str, Any]]:
+    """``hacl eval``: every run into its own RUN/eval; with several runs, their aggregate into ``out``."""
+    results = [evaluate_run(run, config) for run in run_dirs]
+    if len(results) > 1:
+        aggregate(results, Path(out) if out is not None else Path(run_dirs[0]).parent / "eval_summary")
+    return results

@@ -1,0 +1,120 @@
+"""``hacl play RUN``: one robot at a chosen command, optionally rendered offscreen to an MP4.
+
+Rendering uses MuJoCo's own renderer on an offscreen OpenGL context (EGL on headless Linux, set by
+``hacl`` unless ``MUJOCO_GL`` is set). Where no backend loads, the rollout still runs and reports;
+only the video is skipped, with one line on how to get a backend.
+"""
+
+from __future__ import annotations
+
+import copy
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+from hacl.curricula import make_curriculum
+from hacl.envs.locomotion import LocomotionEnv
+from hacl.evaluation.evaluate import eval_env_config
+from hacl.training.policies import load_policies
+
+NO_GL_HINT = (
+    "no OpenGL backend for offscreen rendering ({error}); on Debian/Ubuntu `sudo apt install libegl1 libgl1` "
+    "(EGL) or `sudo apt install libosmesa6` and MUJOCO_GL=osmesa; the rollout ran without a video"
+)
+
+
+@dataclass(frozen=True)
+class PlayConfig:
+    """What ``hacl play`` runs."""
+
+    vx: float = 2.0
+    """Commanded forward velocity (m/s)."""
+    vy: float = 0.0
+    wz: float = 0.0
+    """Commanded yaw rate (rad/s)."""
+    seconds: float = 10.0
+    terrain: str = "flat"
+    policy: Literal["student", "teacher"] = "student"
+    seed: int = 0
+    video: Path | None = None
+    """Write an MP4 here (offscreen rendering)."""
+    width: int = 640
+    height: int = 480
+    fps: int = 25
+    checkpoint: str = "last.pt"
+
+
+def play(run_dir: Path, config: PlayConfig) -> dict[str, float]:
+    """Roll one robot out at the command; returns what it achieved (and writes the video if asked)."""
+    policies = load_policies(Path(run_dir) / "checkpoints" / config.checkpoint)
+    env_config = eval_env_config(policies.config.env, 1, config.terrain, config.seed, config.seconds)
+    command = ((config.vx, config.vy, config.wz),)
+    env = LocomotionEnv(env_config, make_curriculum("fixed_command", commands=command))
+    frames = _Frames(env, config) if config.video is not None else None
+    steps = round(config.seconds / env.dt)
+    every = max(1, round(1.0 / (config.fps * env.dt)))
+    velocities, fell_at = [], None
+    for step in range(steps):
+        result = env.step(policies.act(env.observations, config.policy))
+        if result.dones[0] and not result.time_outs[0]:
+            fell_at = (step + 1) * env.dt
+            break
+        velocities.append(env.state.lin_vel[0].copy())
+        if frames is not None and step % every == 0:
+            frames.add()
+    if frames is not None:
+        frames.close()
+    v = np.array(velocities) if velocities else np.full((1, 3), np.nan)
+    second_half = v[len(v) // 2 :]
+    return {
+        "seconds_run": len(velocities) * env.dt,
+        "fell_at_s": float("nan") if fell_at is None else fell_at,
+        "vx_achieved_second_half": float(second_half[:, 0].mean()),
+        "vy_achieved_second_half": float(second_half[:, 1].mean()),
+        "video_frames": 0 if frames is None else frames.count,
+    }
+
+
+class _Frames:
+    """Renders env 0 with a camera tracking the trunk and streams frames into an MP4."""
+
+    def __init__(self, env: LocomotionEnv, config: PlayConfig) -> None:
+        self.env, self.count, self.writer, self.renderer = env, 0, None, None
+        self.model = copy.deepcopy(env.model)
+        self.model.geom_pos[:] = np.asarray(env.batch.expand("geom_pos"))[0]  # env 0's terrain in place
+        self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, config.width)
+        self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, config.height)
+        self.data = mujoco.MjData(self.model)
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        self.camera.trackbodyid = env.trunk_id
+        self.camera.distance, self.camera.elevation, self.camera.azimuth = 2.0, -20.0, 135.0
+        try:
+            self.renderer = mujoco.Renderer(self.model, config.height, config.width)
+        except Exception as err:  # no GL backend: say how to get one, keep the rollout
+            print(f"hacl: warning: {NO_GL_HINT.format(error=str(err).splitlines()[0])}", file=sys.stderr)
+            return
+        import imageio.v2 as imageio
+
+        config.video.parent.mkdir(parents=True, exist_ok=True)
+        self.writer = imageio.get_writer(str(config.video), fps=config.fps, macro_block_size=1)
+
+    def add(self) -> None:
+        if self.writer is None:
+            return
+        self.data.qpos[:] = self.env.qpos[0]
+        self.data.qvel[:] = self.env.qvel[0]
+        mujoco.mj_forward(self.model, self.data)
+        self.renderer.update_scene(self.data, camera=self.camera)
+        self.writer.append_data(self.renderer.render())
+        self.count += 1
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+        if self.renderer is not None:
+            self.renderer.close()

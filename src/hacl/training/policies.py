@@ -1,0 +1,65 @@
+"""The trained policies of a checkpoint, rebuilt without an env: the student (deployable) and the teacher."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+from hacl.envs.observations import POLICY_DIM
+from hacl.envs.randomization import PRIVILEGED_PARAMETERS
+from hacl.training.config import TrainConfig
+from hacl.training.models import AdaptationModule, StudentPolicy, TeacherActor
+from hacl.training.trainer import config_from_checkpoint, load_checkpoint, rsl_rl_config
+
+EXTRINSICS_DIM = 3 + len(PRIVILEGED_PARAMETERS)
+NUM_ACTIONS = 12
+
+
+@dataclass
+class Policies:
+    """A checkpoint's student and teacher (eval mode), its config and iteration."""
+
+    student: StudentPolicy
+    teacher: TeacherActor
+    config: TrainConfig
+    iteration: int
+
+    def act(self, observations: dict[str, np.ndarray], which: str = "student") -> np.ndarray:
+        """Deterministic actions from an env's numpy observation groups (``which``: student or teacher)."""
+        with torch.no_grad():
+            if which == "student":
+                actions = self.student(torch.from_numpy(observations["history"]))
+            else:
+                obs = {k: torch.from_numpy(observations[k]) for k in ("policy", "extrinsics")}
+                actions = self.teacher(TensorDict(obs, batch_size=[len(observations["policy"])]))
+        return actions.numpy()
+
+
+def example_observations(config: TrainConfig, n: int = 1) -> TensorDict:
+    """Zero observations with the shapes a policy of this config takes (for building and export)."""
+    groups = {
+        "policy": POLICY_DIM,
+        "extrinsics": EXTRINSICS_DIM,
+        "privileged": POLICY_DIM + EXTRINSICS_DIM,
+        "history": config.env.history_length * POLICY_DIM,
+    }
+    return TensorDict({k: torch.zeros(n, d) for k, d in groups.items()}, batch_size=[n])
+
+
+def load_policies(path: Path) -> Policies:
+    """Student and teacher of a hacl checkpoint (``weights_only=True``; one clear error for anything else)."""
+    state = load_checkpoint(Path(path))
+    config = config_from_checkpoint(state)
+    actor_cfg = dict(rsl_rl_config(config)["actor"])
+    actor_class = actor_cfg.pop("class_name")
+    obs = example_observations(config)
+    teacher = actor_class(obs, {"actor": ["policy", "extrinsics"]}, "actor", NUM_ACTIONS, **actor_cfg)
+    teacher.load_state_dict(state["ppo"]["actor_state_dict"])
+    adaptation = AdaptationModule(obs["history"].shape[-1], config.policy.latent_dim, config.student.hidden_dims, "elu")
+    adaptation.load_state_dict(state["student"]["adaptation"])
+    teacher.eval()
+    return Policies(StudentPolicy(teacher, adaptation), teacher, config, int(state["iteration"]))

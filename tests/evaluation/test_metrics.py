@@ -1,0 +1,71 @@
+"""The metrics against hand computations, and against scripted robots that stand, fall or flail."""
+
+import numpy as np
+import pytest
+
+from hacl.envs import EnvConfig
+from hacl.envs.randomization import RandomizationConfig
+from hacl.evaluation import metrics
+from hacl.evaluation.evaluate import EvalConfig, evaluate_policy
+from hacl.evaluation.statistics import proportion_ci
+
+EVAL = EvalConfig(vx=(1.0,), wz=(), episodes=4, duration_s=3.0, steady_from_s=1.0)
+NOMINAL = EnvConfig(randomization=RandomizationConfig(enabled=False))
+
+
+def test_cost_of_transport_and_stability_equal_a_hand_computation():
+    rng = np.random.default_rng(0)
+    steps, envs, dt = 6, 3, 0.02
+    torques, joint_vel = rng.normal(0, 5, (steps, envs, 12)), rng.normal(0, 3, (steps, envs, 12))
+    mask = rng.random((steps, envs)) > 0.3
+    mass, distance = np.array([12.0, 13.0, 14.0]), np.array([1.5, 0.05, 2.0])
+    power = metrics.positive_power(torques, joint_vel)
+    cot = metrics.cost_of_transport(power, dt, mass, distance, mask)
+    for e in range(envs):
+        energy = 0.0
+        for t in range(steps):
+            if mask[t, e]:
+                energy += sum(max(torques[t, e, j] * joint_vel[t, e, j], 0.0) for j in range(12)) * dt
+        expected = energy / (mass[e] * 9.81 * distance[e]) if distance[e] >= 0.1 else np.nan
+        np.testing.assert_allclose(cot[e], expected, rtol=1e-12)
+
+    penalties = {"orientation": rng.random((steps, envs)), "collision": rng.integers(0, 3, (steps, envs)) * 1.0}
+    weights = metrics.StabilityWeights()
+    score = metrics.stability_score(penalties, mask, weights)
+    for e in range(envs):
+        picked = [t for t in range(steps) if mask[t, e]]
+        total = sum(
+            weights.orientation * penalties["orientation"][t, e] + weights.collision * penalties["collision"][t, e]
+            for t in picked
+        )
+        np.testing.assert_allclose(score[e], -total / len(picked), rtol=1e-12)
+
+
+def test_wilson_interval():
+    low, high = proportion_ci(8, 10)
+    assert 0.44 < low < 0.5 and 0.94 < high < 0.97  # the textbook values 0.490, 0.943
+    assert proportion_ci(10, 10)[1] == pytest.approx(1.0)
+
+
+def _zeros(obs):
+    return np.zeros((len(obs["policy"]), 12))
+
+
+def test_a_standing_policy_stands_still_and_succeeds():
+    per_episode, _ = evaluate_policy(_zeros, NOMINAL, EVAL)
+    assert per_episode["success"].mean() == 1.0
+    assert np.all(np.abs(per_episode["vx_achieved"]) < 0.1)
+
+
+def test_a_scripted_fall_is_a_failure_and_a_random_policy_is_less_stable():
+    def fold(obs):  # thighs forward, calves folded: the trunk drops onto the ground
+        actions = np.zeros((len(obs["policy"]), 12))
+        actions[:, 1::3], actions[:, 2::3] = 6.0, 6.0
+        return actions
+
+    fallen, _ = evaluate_policy(fold, NOMINAL, EVAL)
+    assert fallen["success"].mean() == 0.0
+    standing, _ = evaluate_policy(_zeros, NOMINAL, EVAL)
+    rng = np.random.default_rng(0)
+    flailing, _ = evaluate_policy(lambda obs: rng.normal(0, 1.0, (len(obs["policy"]), 12)), NOMINAL, EVAL)
+    assert np.nanmean(flailing["stability"]) < np.nanmean(standing["stability"])

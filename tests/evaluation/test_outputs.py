@@ -1,0 +1,105 @@
+"""eval / play / export on a real (tiny) run folder: files written, numbers from the logs, exports exact."""
+
+import csv
+import dataclasses
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+from hacl.envs import EnvConfig
+from hacl.evaluation.evaluate import EvalConfig
+from hacl.evaluation.export import export_run
+from hacl.evaluation.report import evaluate_runs
+from hacl.evaluation.video import PlayConfig, play
+from hacl.training.config import PolicyConfig, TrainConfig
+from hacl.training.policies import load_policies
+from hacl.training.trainer import load_checkpoint, run_training
+
+TINY_EVAL = EvalConfig(vx=(1.0, 2.0), wz=(1.0,), episodes=2, duration_s=1.5, steady_from_s=0.5)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("runs")
+    config = TrainConfig(
+        env=EnvConfig(num_envs=16),
+        policy=PolicyConfig(hidden_dims=(32, 16)),
+        iterations=3,
+        save_interval=1,
+        log_dir=root,
+    )
+    return [run_training(dataclasses.replace(config, seed=seed, run_name=f"seed{seed}")) for seed in (0, 1)]
+
+
+def test_eval_writes_tables_and_plots_from_the_logged_data(runs, tmp_path):
+    results = evaluate_runs(runs, dataclasses.replace(TINY_EVAL, terrains=("flat", "tile"), transfer=True), tmp_path)
+    out = runs[0] / "eval"
+    for name in (
+        "eval.json",
+        "eval.md",
+        "commanded_vs_achieved.png",
+        "tracking_traces.png",
+        "joints_high_speed.png",
+        "range_expansion.png",
+        "bin_probabilities.png",
+        "learning_curves.png",
+    ):
+        assert (out / name).exists(), name
+    saved = json.loads((out / "eval.json").read_text())
+    assert set(saved["results"]) == {"flat", "tile"} and "latency_60ms" in saved["results"]["flat"]
+    assert saved["stability_weights"]["orientation"] > 0 and results[0]["iteration"] == 3
+    markdown = (out / "eval.md").read_text()
+    assert "## Terrains" in markdown and "## Sim-to-sim transfer" in markdown
+    history = load_checkpoint(runs[0] / "checkpoints" / "last.pt")["history"]
+    with (out / "range_expansion.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [float(r["curriculum/vx_max"]) for r in rows] == [h["curriculum/vx_max"] for h in history]
+    with (out / "bin_probabilities.csv").open() as f:
+        heat = list(csv.DictReader(f))
+    for iteration in {int(r["iteration"]) for r in heat}:
+        assert sum(float(r["probability"]) for r in heat if int(r["iteration"]) == iteration) == pytest.approx(1.0)
+    summary = json.loads((tmp_path / "eval.json").read_text())
+    assert len(summary["runs"]) == 2 and summary["rows"][0]["success_n"] == 2
+
+
+def test_export_round_trip_matches_the_torch_policy(runs, tmp_path):
+    import onnxruntime
+
+    info = export_run(runs[0], tmp_path)
+    assert max(info["max_abs_error_vs_torch"].values()) <= 1e-5
+    sidecar = json.loads((tmp_path / "policy.json").read_text())
+    assert len(sidecar["joint_names"]) == len(sidecar["default_pose"]) == 12 and sidecar["control_hz"] == 50
+    student = load_policies(runs[0] / "checkpoints" / "last.pt").student
+    history = torch.randn(5, sidecar["input"]["shape"][1])
+    expected = student(history).detach().numpy()
+    session = onnxruntime.InferenceSession(str(tmp_path / "policy.onnx"))
+    np.testing.assert_allclose(session.run(None, {"history": history.numpy()})[0], expected, atol=1e-5)
+    scripted = torch.jit.load(str(tmp_path / "policy.pt"))
+    np.testing.assert_allclose(scripted(history).detach().numpy(), expected, atol=1e-5)
+
+
+def test_play_runs_and_renders_a_video(runs, tmp_path):
+    result = play(runs[0], PlayConfig(vx=1.0, seconds=1.0, video=tmp_path / "out.mp4", width=160, height=120))
+    assert result["seconds_run"] > 0
+    if result["video_frames"] == 0:
+        pytest.skip("no OpenGL backend on this machine: the rollout ran, the video was skipped")
+    assert (tmp_path / "out.mp4").stat().st_size > 1000
+
+
+def test_eval_and_export_bad_input_is_one_line(runs, tmp_path):
+    foreign = tmp_path / "foreign" / "checkpoints"
+    foreign.mkdir(parents=True)
+    torch.save({"weights": torch.zeros(2)}, foreign / "last.pt")
+    for args in (
+        ["eval", str(tmp_path / "missing")],
+        ["export", str(tmp_path / "foreign")],
+        ["eval", str(runs[0]), "--terrains", "lava"],
+    ):
+        done = subprocess.run([sys.executable, "-m", "hacl.cli", *args], capture_output=True, text=True)
+        assert done.returncode == 2, (args, done.stderr)
+        assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr, done.stderr
+    assert not (tmp_path / "foreign" / "export").exists()
