@@ -11,6 +11,7 @@ import tyro
 from hacl.errors import HaclError
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.video import PlayConfig
+from hacl.experiments.run import ExperimentConfig
 from hacl.experiments.surrogate import SurrogateComparisonConfig, run_comparison
 
 
@@ -26,7 +27,7 @@ def testbed(config: Annotated[SurrogateComparisonConfig, tyro.conf.arg(name="")]
     print(f"wrote {config.out}/report.md, table.md, results.csv, comparison.png ({len(result['rows'])} rows)")
 
 
-DEFAULT_EVAL, DEFAULT_PLAY = EvalConfig(), PlayConfig()
+DEFAULT_EVAL, DEFAULT_PLAY, DEFAULT_EXPERIMENT = EvalConfig(), PlayConfig(), ExperimentConfig()
 
 
 def evaluate(
@@ -72,7 +73,18 @@ def export(run: Annotated[Path, tyro.conf.Positional], out: Path | None = None, 
     )
 
 
-COMMANDS = {"testbed": testbed, "eval": evaluate, "play": play, "export": export}
+def experiment(
+    name: Annotated[str, tyro.conf.Positional],
+    config: Annotated[ExperimentConfig, tyro.conf.arg(name="")] = DEFAULT_EXPERIMENT,
+) -> None:
+    """Run a paper experiment (table2, table3, fig3, fig4, terrain, morphology) at a scale; reuses finished runs."""
+    from hacl.experiments.run import run_experiment
+
+    out = run_experiment(name, config)
+    print(f"{out}: table.md, results.csv, {name}.png, runs.json")
+
+
+COMMANDS = {"testbed": testbed, "eval": evaluate, "play": play, "export": export, "experiment": experiment}
 TRAIN_HELP = """usage: hacl train [--preset {default,cpu}] [--resume RUN] [TrainConfig options ...]
 
 Train a policy with PPO and the curriculum in the loop. --preset sets the env count and network

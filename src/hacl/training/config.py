@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+from hacl.curricula.grid import GridConfig
 from hacl.envs.config import EnvConfig
 from hacl.errors import HaclError
 
@@ -64,6 +65,8 @@ class TrainConfig:
     """HACL's predictor (rnn, lstm, gru, mlp, cnn); ignored by the other curricula."""
     curriculum_options: tuple[str, ...] = ()
     """Further curriculum options as key=value (e.g. weight_rule=centered)."""
+    grid: GridConfig = field(default_factory=GridConfig)
+    """The command box and its bins (paper: +-7 m/s, +-1 m/s, +-4 rad/s in 20 x 10 x 20 cells)."""
     ppo: PPOConfig = field(default_factory=PPOConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     student: StudentConfig = field(default_factory=StudentConfig)

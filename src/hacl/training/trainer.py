@@ -73,7 +73,7 @@ def curriculum_for(config: TrainConfig):
     name, options = parse_sampler(f"{config.curriculum}:{','.join(config.curriculum_options)}")
     if name == "hacl":
         options.setdefault("predictor", config.predictor)
-    return make_curriculum(name, seed=config.seed, **options)
+    return make_curriculum(name, grid=config.grid, seed=config.seed, **options)
 
 
 class Trainer:

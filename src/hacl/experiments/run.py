@@ -1,0 +1,281 @@
+"""``hacl experiment NAME --scale S``: run an experiment's trials (reusing finished ones), then its table and plots.
+
+Writes ``<out>/<experiment>/<scale>/``: ``results.csv`` (one row per run), ``table.md`` (the paper's
+layout, mean ± 95 % CI over seeds with n, the paper's figure beside ours), plots, and ``runs.json``
+(commit, config and outcome of every run). Failed runs are listed in the table and make the command
+exit non-zero after everything else is written.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import subprocess
+import time
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from hacl.errors import HaclError
+from hacl.evaluation.plots import series
+from hacl.evaluation.report import top_speed
+from hacl.evaluation.statistics import mean_ci
+from hacl.experiments import definitions
+from hacl.experiments.sweep import LocalEngine, Outcome, RayEngine, Trial, is_done
+from hacl.training.trainer import load_checkpoint
+
+GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum", "fig4": "bins", "morphology": "robot"}
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """``hacl experiment``: which experiment, how big, where, and on what."""
+
+    scale: str = "smoke"
+    """smoke (seconds, tests), cpu (hours on 2 cores), paper (the paper's size: a GPU box or a cluster)."""
+    out: Path = Path("results")
+    engine: str = "local"
+    """local (this machine) or ray (Ray Tune: a local Ray, or a cluster with --ray-address)."""
+    workers: int = 1
+    """local: trials at once (each in its own process)."""
+    ray_address: str | None = None
+    """ray: address of an existing cluster (e.g. ray://head:10001); None starts a local Ray."""
+    ray_num_cpus: int | None = None
+    cpus_per_trial: int = 1
+
+    def __post_init__(self) -> None:
+        if self.scale not in definitions.SCALES:
+            raise HaclError(f"unknown scale '{self.scale}' (known: {', '.join(definitions.SCALES)})")
+        if self.engine not in ("local", "ray"):
+            raise HaclError(f"unknown engine '{self.engine}' (known: local, ray)")
+        if self.workers < 1 or self.cpus_per_trial < 1:
+            raise HaclError("workers and cpus_per_trial must be >= 1")
+
+    def make_engine(self):
+        if self.engine == "ray":
+            return RayEngine(self.ray_address, self.ray_num_cpus, self.cpus_per_trial, self.out / "ray")
+        return LocalEngine(self.workers)
+
+
+def commit() -> str:
+    """The git commit of the code that ran (with a mark if the tree had changes), or why it is unknown."""
+    here = Path(__file__).parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, check=True)
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown (not a git checkout)"
+    return head.stdout.strip() + (" (with uncommitted changes)" if dirty.stdout.strip() else "")
+
+
+def run_experiment(name: str, config: ExperimentConfig) -> Path:
+    """Run (or finish) experiment ``name`` and write its results folder; returns that folder."""
+    if name not in definitions.EXPERIMENTS:
+        raise HaclError(f"unknown experiment '{name}' (known: {', '.join(definitions.EXPERIMENTS)})")
+    trials = definitions.trials(name, config.scale, config.out)
+    pending = [t for t in trials if not is_done(t)]
+    start = time.perf_counter()
+    outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}
+    wall = time.perf_counter() - start
+    out = Path(config.out) / name / config.scale
+    out.mkdir(parents=True, exist_ok=True)
+    rows = [trial_row(name, config.scale, t) for t in trials if is_done(t)]
+    failed = [o for o in outcomes.values() if not o.ok]
+    write_csv(out / "results.csv", rows)
+    (out / "table.md").write_text(table_markdown(name, config.scale, rows, failed, len(pending), wall))
+    plot_experiment(name, trials, rows, out)
+    runs = {
+        t.name: {"run_dir": str(t.run_dir), "config": t.to_plain(), "outcome": _outcome(t, outcomes)} for t in trials
+    }
+    (out / "runs.json").write_text(json.dumps({"commit": commit(), "scale": config.scale, "runs": runs}, indent=2))
+    if failed:
+        raise HaclError(
+            f"{len(failed)} run(s) failed after a retry ({', '.join(o.name for o in failed)}); see {out}/table.md"
+        )
+    return out
+
+
+def _outcome(trial: Trial, outcomes: dict[str, Outcome]) -> dict[str, Any]:
+    if trial.name in outcomes:
+        o = outcomes[trial.name]
+        return {"ok": o.ok, "attempts": o.attempts, "error": o.error}
+    return {"ok": True, "reused": True}
+
+
+def _command_row(rows: list[dict[str, float]], vx: float = 0.0, wz: float = 0.0) -> dict[str, float]:
+    return next((r for r in rows if r["vx_command"] == vx and r["wz_command"] == wz), {})
+
+
+def trial_row(name: str, scale: str, trial: Trial) -> dict[str, Any]:
+    """One run's numbers: its spec, the metrics at the top commands, how far its command box grew."""
+    spec = definitions.spec_of(trial.name, name, scale)
+    result = json.loads((trial.run_dir / "eval" / "eval.json").read_text())
+    history = load_checkpoint(trial.run_dir / "checkpoints" / "last.pt")["history"]
+    flat = next(iter(result["results"].values()))["nominal"]
+    vx_top = max(r["vx_command"] for r in flat)
+    wz_top = max(r["wz_command"] for r in flat)
+    at_top = _command_row(flat, vx=vx_top)
+    row: dict[str, Any] = {
+        "run": trial.name,
+        "curriculum": spec.curriculum,
+        "predictor": spec.predictor if spec.curriculum == "hacl" else "",
+        "robot": spec.robot,
+        "bins": int(np.prod(spec.bins)),
+        "seed": spec.seed,
+        "iterations": result["iteration"],
+        "vx_command_top": vx_top,
+        "vx_at_top": at_top.get("vx_achieved", math.nan),
+        "vx_at_6": _command_row(flat, vx=6.0).get("vx_achieved", math.nan),
+        "success_at_top": at_top.get("success", math.nan),
+        "S_at_top": at_top.get("stability", math.nan),
+        "CoT_at_top": at_top.get("cost_of_transport", math.nan),
+        "wz_command_top": wz_top,
+        "wz_at_top": _command_row(flat, wz=wz_top).get("wz_achieved", math.nan),
+        "top_speed": top_speed(flat).get("vx_achieved", math.nan),
+        "vx_max_reached": float(np.nanmax(series(history, "curriculum/vx_max"))),
+        "r_lin_last": history[-1].get("episode/r_lin", math.nan),
+    }
+    for terrain, conditions in result["results"].items():
+        top = top_speed(conditions["nominal"])
+        row[f"top_speed_{terrain}"] = top.get("vx_achieved", math.nan)
+        row[f"success_at_top_speed_{terrain}"] = top.get("success", math.nan)
+        row[f"drift_at_top_speed_{terrain}"] = top.get("lateral_drift_m", math.nan)
+    return row
+
+
+def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, keys)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def grouped(rows: list[dict[str, Any]], key: str) -> dict[Any, list[dict[str, Any]]]:
+    groups: dict[Any, list[dict[str, Any]]] = defaultdict(list)
+    for row in rows:
+        groups[row[key]].append(row)
+    return dict(groups)
+
+
+def cell(values: list[float], digits: int = 2) -> str:
+    """``mean ± CI (n)`` of the finite values."""
+    finite = np.array([v for v in values if isinstance(v, int | float) and math.isfinite(v)])
+    if len(finite) == 0:
+        return f"– (n=0/{len(values)})"
+    mean, half = mean_ci(finite)
+    return f"{mean:.{digits}f} ± {half:.{digits}f} (n={len(finite)})"
+
+
+def _paper(value: Any, digits: int = 2) -> str:
+    return "–" if value is None else f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+
+
+def table_markdown(
+    name: str, scale: str, rows: list[dict[str, Any]], failed: list[Outcome], trained: int, wall: float
+) -> str:
+    info = definitions.SCALES[scale]
+    lines = [
+        f"# {definitions.EXPERIMENTS[name]}",
+        "",
+        f"Scale `{scale}`: {info.description} ({info.num_envs} envs, {'-'.join(map(str, info.hidden_dims))} MLPs, "
+        f"{info.iterations} iterations, seeds {list(info.seeds)}). {trained} run(s) trained or finished by this "
+        f"call in {wall / 60:.1f} min; the others were reused. Cells: mean ± 95 % CI over seeds (n). "
+        "Evaluation: the student policy, deterministic, at fixed commands (`hacl eval`). Our S is -(weighted "
+        "penalties), 0 best; the paper's S is a positive score of unstated scale, so only the ordering compares.",
+        "",
+    ]
+    if name in ("table2", "table3", "fig3", "fig4", "morphology"):
+        key = GROUP_BY[name]
+        paper = {"table2": definitions.PAPER_TABLE2, "table3": definitions.PAPER_TABLE3}.get(name, {})
+        vx_top = rows[0]["vx_command_top"] if rows else 7.0
+        head = f"| {key} | vx at {vx_top:g} m/s (paper) | vx at {vx_top:g} m/s | vx at 6 m/s | top speed | "
+        head += "success at top cmd | S (paper) | S | CoT | box vx_max reached |"
+        lines += [head, "|" + " --- |" * 10]
+        for group, members in grouped(rows, key).items():
+            ref = paper.get(group, {})
+            lines.append(
+                f"| {ref.get('label', group)} | {_paper(ref.get('vx_at_7'))} "
+                f"| {cell([r['vx_at_top'] for r in members])} "
+                f"| {cell([r['vx_at_6'] for r in members])} | {cell([r['top_speed'] for r in members])} "
+                f"| {cell([r['success_at_top'] for r in members])} | {_paper(ref.get('S'))} "
+                f"| {cell([r['S_at_top'] for r in members], 3)} | {cell([r['CoT_at_top'] for r in members])} "
+                f"| {cell([r['vx_max_reached'] for r in members], 1)} |"
+            )
+    if name == "terrain":
+        terrains = [k.removeprefix("top_speed_") for k in rows[0] if k.startswith("top_speed_")] if rows else []
+        flat = [r.get("top_speed_flat", math.nan) for r in rows]
+        lines += [
+            "| terrain | top speed (m/s) | vs flat | success at top speed | lateral drift (m) |",
+            "|" + " --- |" * 5,
+        ]
+        for terrain in terrains:
+            speeds = [r[f"top_speed_{terrain}"] for r in rows]
+            ratio = [s / f if f else math.nan for s, f in zip(speeds, flat, strict=True)]
+            lines.append(
+                f"| {terrain} | {cell(speeds)} | {cell([100 * x for x in ratio], 0)} % "
+                f"| {cell([r[f'success_at_top_speed_{terrain}'] for r in rows])} "
+                f"| {cell([r[f'drift_at_top_speed_{terrain}'] for r in rows])} |"
+            )
+    if failed:
+        lines += ["", "## Failed runs (after one retry)", ""] + [f"- `{o.name}`: {o.error}" for o in failed]
+    lines += ["", "Per-run numbers: `results.csv`; commit and config of every run: `runs.json`.", ""]
+    return "\n".join(lines)
+
+
+def plot_experiment(name: str, trials: list[Trial], rows: list[dict[str, Any]], out: Path) -> None:
+    """The experiment's figure: range expansion curves (fig3, fig4) or achieved speed per group."""
+    if not rows:
+        return
+    done = [t for t in trials if is_done(t)]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4))
+    key = GROUP_BY.get(name, "curriculum")
+    curves: dict[Any, list[np.ndarray]] = defaultdict(list)
+    for trial, row in zip(done, rows, strict=True):
+        history = load_checkpoint(trial.run_dir / "checkpoints" / "last.pt")["history"]
+        curves[row[key]].append(series(history, "curriculum/vx_max"))
+    for group, members in curves.items():
+        length = min(len(m) for m in members)
+        stacked = np.stack([m[:length] for m in members])
+        mean = stacked.mean(axis=0)
+        line = left.plot(np.arange(1, length + 1), mean, label=str(group))[0]
+        if len(members) > 1:
+            left.fill_between(
+                np.arange(1, length + 1), stacked.min(0), stacked.max(0), color=line.get_color(), alpha=0.2
+            )
+    left.set_xlabel("iteration")
+    left.set_ylabel("active box vx_max (m/s); band: min-max over seeds")
+    left.grid(alpha=0.3)
+    left.legend(fontsize=7)
+    groups = grouped(rows, key)
+    labels = [str(g) for g in groups]
+    for offset, (metric, label) in enumerate((("vx_at_top", "vx at top command"), ("top_speed", "top speed"))):
+        means, errs = [], []
+        for members in groups.values():
+            values = np.array([m[metric] for m in members], dtype=np.float64)
+            values = values[np.isfinite(values)]
+            mean, half = mean_ci(values) if len(values) else (math.nan, 0.0)
+            means.append(mean)
+            errs.append(half)
+        right.bar(np.arange(len(labels)) + 0.4 * offset, means, 0.4, yerr=errs, capsize=3, label=label)
+    right.set_xticks(np.arange(len(labels)) + 0.2, labels, rotation=30, fontsize=8)
+    right.set_ylabel("achieved vx (m/s), mean ± 95 % CI")
+    right.grid(alpha=0.3, axis="y")
+    right.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / f"{name}.png", dpi=110)
+    plt.close(fig)

@@ -1,0 +1,171 @@
+"""Trials (train, then evaluate, one run folder each) and the engines that run many: local or Ray Tune.
+
+A trial is fully described by plain data (its TrainConfig and EvalConfig), writes only under its
+absolute run folder, and is idempotent: a finished trial (``eval/eval.json`` present) is reused, a
+trial with checkpoints resumes from ``last.pt``, anything else trains from scratch. So an interrupted
+sweep, run again, redoes only what is missing, and the same trials give the same folders whichever
+engine ran them. A trial that raises is retried once, then reported as failed: never dropped.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import json
+import multiprocessing
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+import yaml
+
+from hacl.curricula.base import build_config
+from hacl.errors import HaclError
+from hacl.evaluation.evaluate import EvalConfig
+from hacl.evaluation.report import evaluate_run
+from hacl.serialization import plain
+from hacl.training.config import TrainConfig
+from hacl.training.trainer import load_checkpoint, resume_training, run_training
+
+ATTEMPTS = 2
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One run of an experiment: train with ``train``, then evaluate with ``evaluate``."""
+
+    name: str
+    train: TrainConfig
+    evaluate: EvalConfig
+    threads: int = 1
+    """Torch threads of the trial's process (physics threads are in train.env.solver.nthread)."""
+
+    @property
+    def run_dir(self) -> Path:
+        return self.train.run_dir
+
+    def to_plain(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "train": plain(self.train),
+            "evaluate": plain(self.evaluate),
+            "threads": self.threads,
+        }
+
+    @classmethod
+    def from_plain(cls, data: dict[str, Any]) -> Trial:
+        return cls(
+            name=data["name"],
+            train=build_config(TrainConfig, data["train"], f"trial {data['name']}"),
+            evaluate=build_config(EvalConfig, data["evaluate"], f"trial {data['name']}"),
+            threads=int(data["threads"]),
+        )
+
+
+@dataclass(frozen=True)
+class Outcome:
+    name: str
+    ok: bool
+    attempts: int
+    error: str = ""
+
+
+def is_done(trial: Trial) -> bool:
+    return (trial.run_dir / "eval" / "eval.json").exists()
+
+
+def run_trial(trial: Trial) -> dict[str, Any]:
+    """Train (or resume, or reuse) and evaluate one trial; returns its eval.json content."""
+    torch.set_num_threads(trial.threads)
+    run_dir = trial.run_dir
+    if not Path(run_dir).is_absolute():
+        raise HaclError(f"trial {trial.name}: run folders must be absolute paths, got {run_dir}")
+    if is_done(trial):
+        return json.loads((run_dir / "eval" / "eval.json").read_text())
+    saved = run_dir / "config.yaml"
+    if saved.exists() and yaml.safe_load(saved.read_text()) != yaml.safe_load(yaml.safe_dump(plain(trial.train))):
+        raise HaclError(f"{run_dir} holds a run with another config than trial {trial.name}: move it away")
+    last = run_dir / "checkpoints" / "last.pt"
+    if last.exists():
+        if load_checkpoint(last)["iteration"] < trial.train.iterations:
+            resume_training(run_dir)
+    else:
+        run_training(trial.train)
+    return evaluate_run(run_dir, trial.evaluate)
+
+
+def _attempt(trial: Trial) -> Outcome:
+    """Run a trial with one retry; the error of the last attempt is kept."""
+    error = ""
+    for attempt in range(1, ATTEMPTS + 1):
+        try:
+            run_trial(trial)
+            return Outcome(trial.name, True, attempt)
+        except Exception as err:  # a trial's failure must not stop the sweep: it is reported instead
+            detail = str(err) if isinstance(err, HaclError) else traceback.format_exc(limit=3)
+            error = detail.strip().splitlines()[-1]
+    return Outcome(trial.name, False, ATTEMPTS, error)
+
+
+def _attempt_plain(data: dict[str, Any]) -> Outcome:
+    return _attempt(Trial.from_plain(data))
+
+
+@dataclass(frozen=True)
+class LocalEngine:
+    """This machine: trials one after another (workers=1) or in a pool of spawned processes."""
+
+    workers: int = 1
+
+    def run(self, trials: list[Trial]) -> list[Outcome]:
+        if self.workers <= 1:
+            return [_attempt(trial) for trial in trials]
+        context = multiprocessing.get_context("spawn")  # no forked torch / MuJoCo thread state
+        with concurrent.futures.ProcessPoolExecutor(self.workers, mp_context=context) as pool:
+            return list(pool.map(_attempt_plain, [t.to_plain() for t in trials]))
+
+
+@dataclass(frozen=True)
+class RayEngine:
+    """Ray Tune: a local Ray (``num_cpus``) or an existing cluster (``address``); ``pip install 'hacl[ray]'``."""
+
+    address: str | None = None
+    num_cpus: int | None = None
+    cpus_per_trial: int = 1
+    storage: Path = Path("results/ray")
+
+    def run(self, trials: list[Trial]) -> list[Outcome]:
+        try:
+            import ray
+            from ray import tune
+        except ImportError:
+            raise HaclError("the ray engine needs Ray Tune: pip install 'hacl[ray]'") from None
+        if not ray.is_initialized():
+            ray.init(address=self.address, num_cpus=self.num_cpus, include_dashboard=False, log_to_driver=False)
+        tuner = tune.Tuner(
+            tune.with_resources(_ray_trainable, {"cpu": self.cpus_per_trial}),
+            param_space={"trial": tune.grid_search([t.to_plain() for t in trials])},
+            run_config=tune.RunConfig(
+                storage_path=str(Path(self.storage).absolute()),
+                failure_config=tune.FailureConfig(max_failures=0),
+                verbose=0,
+            ),
+        )
+        grid = tuner.fit()
+        by_name = {}
+        for result in grid:
+            name = result.config["trial"]["name"]
+            metrics = result.metrics or {}
+            by_name[name] = Outcome(
+                name,
+                bool(metrics.get("ok")),
+                int(metrics.get("attempts", ATTEMPTS)),
+                str(metrics.get("error", result.error or "")),
+            )
+        return [by_name.get(t.name, Outcome(t.name, False, 0, "Ray returned no result")) for t in trials]
+
+
+def _ray_trainable(config: dict[str, Any]) -> dict[str, Any]:
+    outcome = _attempt_plain(config["trial"])
+    return {"ok": outcome.ok, "attempts": outcome.attempts, "error": outcome.error}

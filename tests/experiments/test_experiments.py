@@ -1,0 +1,114 @@
+"""Experiments at smoke scale: well-formed tables, reuse after an interruption, failures reported, engines agree."""
+
+import csv
+import dataclasses
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from hacl.errors import HaclError
+from hacl.experiments import definitions
+from hacl.experiments.run import GROUP_BY, ExperimentConfig, run_experiment
+from hacl.experiments.sweep import LocalEngine
+
+HEADER = {
+    "table2": "| curriculum |",
+    "table3": "| predictor |",
+    "fig3": "| curriculum |",
+    "fig4": "| bins |",
+    "terrain": "| terrain |",
+    "morphology": "| robot |",
+}
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    return tmp_path_factory.mktemp("results")
+
+
+@pytest.mark.parametrize("name", list(definitions.EXPERIMENTS))
+def test_every_experiment_runs_at_smoke_scale_and_writes_a_well_formed_table(name, results):
+    out = run_experiment(name, ExperimentConfig(scale="smoke", out=results))
+    table = (out / "table.md").read_text().splitlines()
+    header = next(i for i, line in enumerate(table) if line.startswith(HEADER[name]))
+    width = table[header].count("|")
+    body = [line for line in table[header + 2 :] if line.startswith("|")]
+    with (out / "results.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(definitions.trials(name, "smoke", results))
+    groups = len(definitions.TERRAINS) if name == "terrain" else len({row[GROUP_BY[name]] for row in rows})
+    assert len(body) == groups
+    assert all(line.count("|") == width for line in body)
+    assert (out / f"{name}.png").exists() and (out / "runs.json").exists()
+    if name == "table2":
+        assert "6.70" in table[header + 2] and "(n=1)" in table[header + 2]  # the paper's figure beside ours
+
+
+def test_a_killed_experiment_reruns_only_the_missing_runs(tmp_path):
+    command = [sys.executable, "-m", "hacl.cli", "experiment", "table3", "--scale", "smoke", "--out", str(tmp_path)]
+    pool = tmp_path / "runs" / "smoke"
+    killed = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 300
+        while len(list(pool.glob("*/eval/eval.json"))) < 2:
+            assert time.time() < deadline and killed.poll() is None
+            time.sleep(0.05)
+        killed.send_signal(signal.SIGKILL)
+        killed.wait()
+    finally:
+        if killed.poll() is None:
+            killed.kill()
+    finished = {p.parent.parent.name: p.stat().st_mtime_ns for p in pool.glob("*/eval/eval.json")}
+    assert 2 <= len(finished) < 5
+    out = run_experiment("table3", ExperimentConfig(scale="smoke", out=tmp_path))
+    after = {p.parent.parent.name: p.stat().st_mtime_ns for p in pool.glob("*/eval/eval.json")}
+    assert len(after) == 5
+    assert all(after[name] == mtime for name, mtime in finished.items())  # reused, not retrained
+    assert f"{5 - len(finished)} run(s) trained" in (out / "table.md").read_text()
+
+
+def test_a_failing_trial_is_retried_once_and_reported(tmp_path, monkeypatch):
+    trial = definitions.trials("table2", "smoke", tmp_path)[0]
+    relative = dataclasses.replace(trial, train=dataclasses.replace(trial.train, log_dir=Path("relative")))
+    (outcome,) = LocalEngine().run([relative])
+    assert not outcome.ok and outcome.attempts == 2 and "absolute" in outcome.error
+
+    original = definitions.trials
+
+    def one_broken(name, scale, out):
+        trials = original(name, scale, out)
+        broken = dataclasses.replace(trials[0].train, log_dir=Path("relative"))
+        return [dataclasses.replace(trials[0], train=broken), *trials[1:2]]
+
+    monkeypatch.setattr(definitions, "trials", one_broken)
+    with pytest.raises(HaclError, match="1 run\\(s\\) failed"):
+        run_experiment("table2", ExperimentConfig(scale="smoke", out=tmp_path))
+    assert "## Failed runs" in (tmp_path / "table2" / "smoke" / "table.md").read_text()
+
+
+def test_local_and_ray_engines_give_the_same_table(tmp_path):
+    pytest.importorskip("ray")
+    local = run_experiment("fig3", ExperimentConfig(scale="smoke", out=tmp_path / "local"))
+    ray = run_experiment("fig3", ExperimentConfig(scale="smoke", out=tmp_path / "ray", engine="ray", ray_num_cpus=2))
+
+    def numbers(out):
+        with (out / "results.csv").open() as f:
+            return [{k: v for k, v in row.items() if k != "run_dir"} for row in csv.DictReader(f)]
+
+    assert numbers(local) == numbers(ray)
+
+
+def test_unknown_experiment_or_scale_is_one_line():
+    for args in (["experiment", "table9"], ["experiment", "table2", "--scale", "huge"]):
+        done = subprocess.run(
+            [sys.executable, "-m", "hacl.cli", *args],
+            capture_output=True,
+            text=True,
+            env=os.environ | {"COLUMNS": "200"},
+        )
+        assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
