@@ -3,7 +3,8 @@
 Each preset runs warm-up iterations, then timed ones of the trainer's own loop (rsl-rl PPO, the env,
 HACL with its GRU predictor), split into: physics (MuJoCo stepping), obs/reward (state, rewards,
 terminations, observations, resets), curriculum (sample + update + predictor training), policy
-inference (actor and critic forward, storage), PPO update (returns and the optimisation epochs).
+inference (actor and critic forward, storage), PPO update (returns and the optimisation epochs), student
+(the adaptation module's pass over the rollout).
 
     python benchmarks/train_throughput.py            # the figures recorded in docs/results.md
     python benchmarks/train_throughput.py --quick    # 64 envs, a smoke run
@@ -35,7 +36,7 @@ def _timed(function, bucket: dict[str, float], key: str):
 def measure(config: TrainConfig, warmup: int, iterations: int) -> tuple[float, dict[str, float]]:
     trainer = Trainer(config)
     trainer.train(warmup)
-    parts = dict.fromkeys(("curriculum", "policy inference", "PPO update"), 0.0)
+    parts = dict.fromkeys(("curriculum", "policy inference", "PPO update", "student"), 0.0)
     curriculum = trainer.curriculum
     curriculum.sample = _timed(curriculum.sample, parts, "curriculum")
     curriculum.update = _timed(curriculum.update, parts, "curriculum")
@@ -44,6 +45,7 @@ def measure(config: TrainConfig, warmup: int, iterations: int) -> tuple[float, d
     alg.process_env_step = _timed(alg.process_env_step, parts, "policy inference")
     alg.compute_returns = _timed(alg.compute_returns, parts, "PPO update")
     alg.update = _timed(alg.update, parts, "PPO update")
+    trainer.distillation.update = _timed(trainer.distillation.update, parts, "student")
     env = trainer.env.env
     env.timings.clear()
     start = time.perf_counter()
@@ -66,9 +68,9 @@ def main() -> None:
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; Go1, flat, DR on, hacl (gru)")
     print(
         "| preset | envs | MLP | env-steps/s | physics | obs/reward/reset | curriculum | policy inference | "
-        "PPO update | other |"
+        "PPO update | student | other |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for preset in ("default", "cpu"):
         config = apply_preset(TrainConfig(), preset)
         if args.quick:

@@ -80,8 +80,8 @@ def test_a_failing_trial_is_retried_once_and_reported(tmp_path, monkeypatch):
 
     original = definitions.trials
 
-    def one_broken(name, scale, out):
-        trials = original(name, scale, out)
+    def one_broken(name, scale, out, threads=1):
+        trials = original(name, scale, out, threads)
         broken = dataclasses.replace(trials[0].train, log_dir=Path("relative"))
         return [dataclasses.replace(trials[0], train=broken), *trials[1:2]]
 
@@ -93,7 +93,7 @@ def test_a_failing_trial_is_retried_once_and_reported(tmp_path, monkeypatch):
 
 def test_local_and_ray_engines_give_the_same_table(tmp_path):
     pytest.importorskip("ray")
-    local = run_experiment("fig3", ExperimentConfig(scale="smoke", out=tmp_path / "local"))
+    local = run_experiment("fig3", ExperimentConfig(scale="smoke", out=tmp_path / "local", workers=2))
     ray = run_experiment("fig3", ExperimentConfig(scale="smoke", out=tmp_path / "ray", engine="ray", ray_num_cpus=2))
 
     def numbers(out):

@@ -145,7 +145,7 @@ EXPERIMENTS = {
 }
 
 
-def trials(name: str, scale: str, out: Path) -> list[Trial]:
+def trials(name: str, scale: str, out: Path, threads: int = 1) -> list[Trial]:
     """The trials of experiment ``name`` at ``scale``, their run folders under ``out/runs/<scale>/``."""
     config = SCALES[scale]
     pool = Path(out).absolute() / "runs" / scale
@@ -166,7 +166,7 @@ def trials(name: str, scale: str, out: Path) -> list[Trial]:
             run_name=spec.name,
         )
         evaluate = dataclasses.replace(config.evaluate, terrains=spec.evaluate_terrains)
-        result.append(Trial(spec.name, train, evaluate))
+        result.append(Trial(spec.name, train, evaluate, threads))
     return result
 
 

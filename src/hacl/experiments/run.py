@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import subprocess
 import time
 from collections import defaultdict
@@ -59,6 +60,13 @@ class ExperimentConfig:
         if self.workers < 1 or self.cpus_per_trial < 1:
             raise HaclError("workers and cpus_per_trial must be >= 1")
 
+    @property
+    def threads_per_trial(self) -> int:
+        """Each trial's share of the cores: ray's cpus_per_trial, or this machine's cores over local workers."""
+        if self.engine == "ray":
+            return self.cpus_per_trial
+        return max(1, (os.cpu_count() or 1) // self.workers)
+
     def make_engine(self):
         if self.engine == "ray":
             return RayEngine(self.ray_address, self.ray_num_cpus, self.cpus_per_trial, self.out / "ray")
@@ -86,7 +94,7 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     """Run (or finish) experiment ``name`` and write its results folder; returns that folder."""
     if name not in definitions.EXPERIMENTS:
         raise HaclError(f"unknown experiment '{name}' (known: {', '.join(definitions.EXPERIMENTS)})")
-    trials = definitions.trials(name, config.scale, config.out)
+    trials = definitions.trials(name, config.scale, config.out, config.threads_per_trial)
     pending = [t for t in trials if not is_done(t)]
     start = time.perf_counter()
     outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}

@@ -10,6 +10,7 @@ engine ran them. A trial that raises is retried once, then reported as failed: n
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import json
 import multiprocessing
 import traceback
@@ -39,7 +40,7 @@ class Trial:
     train: TrainConfig
     evaluate: EvalConfig
     threads: int = 1
-    """Torch threads of the trial's process (physics threads are in train.env.solver.nthread)."""
+    """Torch and physics threads of the trial (not part of its identity: results do not depend on it)."""
 
     @property
     def run_dir(self) -> Path:
@@ -83,16 +84,29 @@ def run_trial(trial: Trial) -> dict[str, Any]:
         raise HaclError(f"trial {trial.name}: run folders must be absolute paths, got {run_dir}")
     if is_done(trial):
         return json.loads((run_dir / "eval" / "eval.json").read_text())
+    train = dataclasses.replace(
+        trial.train,
+        env=dataclasses.replace(
+            trial.train.env, solver=dataclasses.replace(trial.train.env.solver, nthread=trial.threads)
+        ),
+    )
     saved = run_dir / "config.yaml"
-    if saved.exists() and yaml.safe_load(saved.read_text()) != yaml.safe_load(yaml.safe_dump(plain(trial.train))):
+    if saved.exists() and _identity(yaml.safe_load(saved.read_text())) != _identity(plain(train)):
         raise HaclError(f"{run_dir} holds a run with another config than trial {trial.name}: move it away")
     last = run_dir / "checkpoints" / "last.pt"
     if last.exists():
-        if load_checkpoint(last)["iteration"] < trial.train.iterations:
+        if load_checkpoint(last)["iteration"] < train.iterations:
             resume_training(run_dir)
     else:
-        run_training(trial.train)
+        run_training(train)
     return evaluate_run(run_dir, trial.evaluate)
+
+
+def _identity(config: dict[str, Any]) -> dict[str, Any]:
+    """A run's config without what does not change its results (thread counts)."""
+    config = yaml.safe_load(yaml.safe_dump(config))
+    config["env"]["solver"].pop("nthread", None)
+    return config
 
 
 def _attempt(trial: Trial) -> Outcome:
