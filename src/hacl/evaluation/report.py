@@ -102,15 +102,18 @@ def _success(row: dict[str, float]) -> str:
     return f"{100 * row['success']:.0f} % [{100 * row['success_ci_low']:.0f}, {100 * row['success_ci_high']:.0f}]"
 
 
-def command_table(rows: list[dict[str, float]]) -> list[str]:
+def command_table(rows: list[dict[str, float]], aggregated: bool = False) -> list[str]:
+    """One row per command; over episodes (success with its Wilson interval) or, aggregated, over runs."""
+    middle = "success" if aggregated else "episodes | success [95 % CI]"
     lines = [
-        "| command | episodes | success [95 % CI] | achieved vx (m/s) | achieved wz (rad/s) | CoT | S | drift (m) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        f"| command | {middle} | achieved vx (m/s) | achieved wz (rad/s) | CoT | S | drift (m) |",
+        "| --- |" + " --- |" * (6 if aggregated else 7),
     ]
     for r in rows:
         command = f"vx {r['vx_command']:g}" if r["wz_command"] == 0 else f"wz {r['wz_command']:g}"
+        success = _cell(r, "success") if aggregated else f"{r['episodes']} | {_success(r)}"
         lines.append(
-            f"| {command} | {r['episodes']} | {_success(r)} | {_cell(r, 'vx_achieved')} | {_cell(r, 'wz_achieved')} "
+            f"| {command} | {success} | {_cell(r, 'vx_achieved')} | {_cell(r, 'wz_achieved')} "
             f"| {_cell(r, 'cost_of_transport')} | {_cell(r, 'stability', 3)} | {_cell(r, 'lateral_drift_m')} |"
         )
     return lines
@@ -221,15 +224,8 @@ def aggregate(results: list[dict[str, Any]], out: Path) -> dict[str, Any]:
         "",
         "Each cell: mean ± 95 % CI (Student t) over the runs' own means; success as a mean rate over runs.",
         "",
-        "| command | achieved vx (m/s) | achieved wz (rad/s) | success | CoT | S | drift (m) |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        *command_table(rows, aggregated=True),
     ]
-    for r in rows:
-        command = f"vx {r['vx_command']:g}" if r["wz_command"] == 0 else f"wz {r['wz_command']:g}"
-        lines.append(
-            f"| {command} | {_cell(r, 'vx_achieved')} | {_cell(r, 'wz_achieved')} | {_cell(r, 'success')} "
-            f"| {_cell(r, 'cost_of_transport')} | {_cell(r, 'stability', 3)} | {_cell(r, 'lateral_drift_m')} |"
-        )
     (out / "eval.md").write_text("\n".join(lines) + "\n")
     return summary
 

@@ -47,11 +47,11 @@ SCALES: dict[str, Scale] = {
     "cpu": Scale(
         num_envs=1024,
         hidden_dims=(256, 128, 64),
-        iterations=150,
+        iterations=120,
         seeds=(0, 1),
         evaluate=EvalConfig(episodes=8),
-        save_interval=25,
-        description="the cpu preset, 150 iterations (~8-10 min per run on 2 cores), 2 seeds",
+        save_interval=20,
+        description="the cpu preset, 120 iterations (~6-7 min per run on 2 cores), 2 seeds: table2 + table3 ≈ 2 h",
     ),
     "paper": Scale(
         num_envs=4096,

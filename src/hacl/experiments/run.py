@@ -12,7 +12,6 @@ import csv
 import json
 import math
 import os
-import subprocess
 import time
 from collections import defaultdict
 from dataclasses import dataclass
@@ -30,7 +29,7 @@ from hacl.evaluation.plots import series
 from hacl.evaluation.report import top_speed
 from hacl.evaluation.statistics import mean_ci
 from hacl.experiments import definitions
-from hacl.experiments.sweep import LocalEngine, Outcome, RayEngine, Trial, is_done
+from hacl.experiments.sweep import LocalEngine, Outcome, RayEngine, Trial, commit, is_done, trained_at
 from hacl.training.trainer import load_checkpoint
 
 GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum", "fig4": "bins", "morphology": "robot"}
@@ -73,23 +72,6 @@ class ExperimentConfig:
         return LocalEngine(self.workers)
 
 
-def commit() -> str:
-    """The git commit of the code that ran (with a mark if the tree had changes), or why it is unknown."""
-    here = Path(__file__).parent
-    try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, check=True)
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=here,
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown (not a git checkout)"
-    return head.stdout.strip() + (" (with uncommitted changes)" if dirty.stdout.strip() else "")
-
-
 def run_experiment(name: str, config: ExperimentConfig) -> Path:
     """Run (or finish) experiment ``name`` and write its results folder; returns that folder."""
     if name not in definitions.EXPERIMENTS:
@@ -107,7 +89,13 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     (out / "table.md").write_text(table_markdown(name, config.scale, rows, failed, len(pending), wall))
     plot_experiment(name, trials, rows, out)
     runs = {
-        t.name: {"run_dir": str(t.run_dir), "config": t.to_plain(), "outcome": _outcome(t, outcomes)} for t in trials
+        t.name: {
+            "run_dir": str(t.run_dir),
+            "trained_at_commit": trained_at(t),
+            "config": t.to_plain(),
+            "outcome": _outcome(t, outcomes),
+        }
+        for t in trials
     }
     (out / "runs.json").write_text(json.dumps({"commit": commit(), "scale": config.scale, "runs": runs}, indent=2))
     if failed:

@@ -13,6 +13,7 @@ import concurrent.futures
 import dataclasses
 import json
 import multiprocessing
+import subprocess
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
@@ -72,6 +73,29 @@ class Outcome:
     error: str = ""
 
 
+def commit() -> str:
+    """The git commit of the code that ran (with a mark if the tree had changes), or why it is unknown."""
+    here = Path(__file__).parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, check=True)
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown (not a git checkout)"
+    return head.stdout.strip() + (" (with uncommitted changes)" if dirty.stdout.strip() else "")
+
+
+def trained_at(trial: Trial) -> str:
+    """The commit a trial's run was trained with (written beside its config when it started)."""
+    path = trial.run_dir / "commit.txt"
+    return path.read_text().strip() if path.exists() else "unknown"
+
+
 def is_done(trial: Trial) -> bool:
     return (trial.run_dir / "eval" / "eval.json").exists()
 
@@ -98,6 +122,8 @@ def run_trial(trial: Trial) -> dict[str, Any]:
         if load_checkpoint(last)["iteration"] < train.iterations:
             resume_training(run_dir)
     else:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "commit.txt").write_text(commit() + "\n")
         run_training(train)
     return evaluate_run(run_dir, trial.evaluate)
 

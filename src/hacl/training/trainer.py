@@ -151,7 +151,9 @@ class Trainer:
         obs = self.env.get_observations()
         self.alg.train_mode()
         steps = self.config.ppo.num_steps_per_env
-        deadline = time.perf_counter() + 60 * (self.config.max_minutes or float("inf"))
+        began = time.perf_counter()
+        deadline = began + 60 * (self.config.max_minutes or float("inf"))
+        wall_before = self.history[-1].get("perf/wall_s", 0.0) if self.history else 0.0
         while self.iteration < until:
             start = time.perf_counter()
             logs: list[dict[str, float]] = []
@@ -173,6 +175,7 @@ class Trainer:
                 "perf/env_steps_per_s": self.env.num_envs * steps / elapsed,
                 "perf/collect_s": collect,
                 "perf/update_s": elapsed - collect,
+                "perf/wall_s": wall_before + time.perf_counter() - began,
                 "ppo/learning_rate": float(self.alg.learning_rate),
                 "iteration": float(self.iteration),
             }
