@@ -109,6 +109,11 @@ def test_bad_training_config_is_one_clear_error():
         Trainer(dataclasses.replace(SMALL, predictor="transformer"))
     with pytest.raises(HaclError, match="iterations"):
         TrainConfig(iterations=0)
+    if not torch.cuda.is_available():
+        with pytest.raises(HaclError, match="device 'cuda' is not available"):
+            TrainConfig(device="cuda")
+    with pytest.raises(HaclError, match="device 'tpu'"):
+        TrainConfig(device="tpu")
     assert Path(SMALL.run_dir).name == "go1_hacl_seed0"
 
 

@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import torch
+
 from hacl.curricula.grid import GridConfig
 from hacl.envs.config import EnvConfig
 from hacl.errors import HaclError
@@ -76,6 +78,8 @@ class TrainConfig:
     save_interval: int = 50
     """Iterations between checkpoints (the last iteration is always saved)."""
     seed: int = 0
+    device: str = "cpu"
+    """Where PPO and the student train ("cuda", "cuda:1"); the physics and the curriculum stay on the CPU."""
     log_dir: Path = Path("runs")
     run_name: str | None = None
     """Folder name under log_dir; default: <robot>_<curriculum>_seed<seed>."""
@@ -94,6 +98,8 @@ class TrainConfig:
                 raise HaclError(f"{name} must be positive, got {dims}")
         if self.policy.latent_dim < 1 or self.student.num_mini_batches < 1 or self.student.num_learning_epochs < 1:
             raise HaclError("policy.latent_dim, student.num_mini_batches and student.num_learning_epochs must be >= 1")
+        if self.device != "cpu" and not (self.device.startswith("cuda") and torch.cuda.is_available()):
+            raise HaclError(f"device '{self.device}' is not available here (torch sees no CUDA GPU); use --device cpu")
         batch = self.env.num_envs * self.ppo.num_steps_per_env
         if batch < self.ppo.num_mini_batches:
             raise HaclError(f"{batch} transitions per iteration cannot fill {self.ppo.num_mini_batches} minibatches")

@@ -104,9 +104,10 @@ class Distillation:
         learning_rate: float,
         num_learning_epochs: int,
         num_mini_batches: int,
+        device: str = "cpu",
     ) -> None:
         self.teacher = teacher
-        self.adaptation = AdaptationModule(history_dim, teacher.latent_dim, hidden_dims, "elu")
+        self.adaptation = AdaptationModule(history_dim, teacher.latent_dim, hidden_dims, "elu").to(device)
         self.optimizer = torch.optim.Adam(self.adaptation.parameters(), lr=learning_rate)
         self.num_learning_epochs = num_learning_epochs
         self.num_mini_batches = num_mini_batches
@@ -123,7 +124,7 @@ class Distillation:
         size = max(1, n // self.num_mini_batches)
         losses = []
         for _ in range(self.num_learning_epochs):
-            order = torch.randperm(n)
+            order = torch.randperm(n).to(history.device)
             for start in range(0, size * self.num_mini_batches, size):
                 batch = order[start : start + size]
                 loss = (self.adaptation(history[batch]) - target[batch]).square().mean()

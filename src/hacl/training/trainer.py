@@ -84,9 +84,11 @@ class Trainer:
         torch.manual_seed(config.seed)
         env_config = dataclasses.replace(config.env, seed=config.seed)
         self.curriculum = curriculum_for(config)
-        self.env = HaclVecEnv(env_config, self.curriculum)
+        self.env = HaclVecEnv(env_config, self.curriculum, device=config.device)
         with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models; the run folder has the config
-            self.alg: PPO = PPO.construct_algorithm(self.env.get_observations(), self.env, rsl_rl_config(config), "cpu")
+            self.alg: PPO = PPO.construct_algorithm(
+                self.env.get_observations(), self.env, rsl_rl_config(config), config.device
+            )
         student = config.student
         self.distillation = Distillation(
             self.alg.actor,
@@ -95,6 +97,7 @@ class Trainer:
             student.learning_rate,
             student.num_learning_epochs,
             student.num_mini_batches,
+            config.device,
         )
         self.iteration = 0
         self.history: list[dict[str, float]] = []
