@@ -35,12 +35,16 @@ def evaluate(
     config: Annotated[EvalConfig, tyro.conf.arg(name="")] = DEFAULT_EVAL,
     out: Path | None = None,
 ) -> None:
-    """Evaluate run folders: metrics per command (and terrain, transfer condition), eval.json + eval.md + plots."""
+    """Evaluate run folders: metrics per command (and terrain, transfer condition), eval.json + eval.md + plots.
+
+    One run: into --out (default RUN/eval). Several: each into RUN/eval, the aggregate into --out.
+    """
     from hacl.evaluation.report import evaluate_runs
 
     results = evaluate_runs(list(runs), config, out)
     for run, result in zip(runs, results, strict=True):
-        print(f"{run}/eval: eval.md, eval.json, plots (checkpoint iteration {result['iteration']})")
+        where = out if out is not None and len(runs) == 1 else f"{run}/eval"
+        print(f"{where}: eval.md, eval.json, plots (checkpoint iteration {result['iteration']})")
     if len(runs) > 1:
         print(f"aggregate over {len(runs)} runs: {out or Path(runs[0]).parent / 'eval_summary'}/eval.md")
 

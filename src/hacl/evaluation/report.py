@@ -231,7 +231,10 @@ def aggregate(results: list[dict[str, Any]], out: Path) -> dict[str, Any]:
 
 
 def evaluate_runs(run_dirs: list[Path], config: EvalConfig, out: Path | None = None) -> list[dict[str, Any]]:
-    """``hacl eval``: every run into its own RUN/eval; with several runs, their aggregate into ``out``."""
+    """``hacl eval``: one run into ``out`` (default RUN/eval); several runs each into RUN/eval, their aggregate into
+    ``out`` (default <parent>/eval_summary)."""
+    if len(run_dirs) == 1:
+        return [evaluate_run(run_dirs[0], config, out)]
     results = [evaluate_run(run, config) for run in run_dirs]
     if len(results) > 1:
         aggregate(results, Path(out) if out is not None else Path(run_dirs[0]).parent / "eval_summary")
