@@ -157,6 +157,32 @@ def plot_traces(trajectory, tracking_path: Path, joints_path: Path) -> None:
     _save(fig, joints_path, joints)
 
 
+def milestones(history: list[dict[str, float]]) -> list[tuple[str, int, float]]:
+    """(what, first iteration, training minutes by then): the learning bar and each 1 m/s of box growth.
+
+    The learning bar is a 5-iteration mean of episode-mean r_lin >= 0.8 on forward commands of about 1 m/s.
+    Minutes come from ``perf/wall_s`` (or the summed iteration times where a run predates it).
+    """
+    if "perf/wall_s" in history[-1]:
+        minutes = series(history, "perf/wall_s") / 60
+    else:
+        minutes = np.cumsum(series(history, "perf/collect_s") + series(history, "perf/update_s")) / 60
+    iteration = series(history, "iteration").astype(int)
+    found = []
+    forward = series(history, "episode/r_lin_forward_1ms")
+    windows = [forward[max(0, i - 4) : i + 1] for i in range(len(forward))]
+    smooth = np.array([w[np.isfinite(w)].mean() if np.isfinite(w).any() else np.nan for w in windows])
+    hit = np.flatnonzero(smooth >= 0.8)
+    if len(hit):
+        found.append(("r_lin >= 0.8 on forward ~1 m/s (5-it mean)", int(iteration[hit[0]]), float(minutes[hit[0]])))
+    vx_max = series(history, "curriculum/vx_max")
+    for level in range(2, 8):
+        hit = np.flatnonzero(vx_max >= level)
+        if len(hit):
+            found.append((f"active box vx_max >= {level} m/s", int(iteration[hit[0]]), float(minutes[hit[0]])))
+    return found
+
+
 def write_report(run_dir: Path, config: Any, history: list[dict[str, float]]) -> None:
     """report.md and training.png in the run folder, from the run's own logged metrics."""
     plot_training(history, run_dir / "training.png")
@@ -176,6 +202,7 @@ def write_report(run_dir: Path, config: Any, history: list[dict[str, float]]) ->
         "episode/r_ang",
         "episode/length_s",
         "curriculum/vx_max",
+        "curriculum/vy_max",
         "curriculum/wz_max",
         "student/latent_mse",
         "student/action_mse",
@@ -183,6 +210,10 @@ def write_report(run_dir: Path, config: Any, history: list[dict[str, float]]) ->
     ):
         if key in last:
             lines.append(f"| {key} | {last[key]:.3f} |")
+    marks = milestones(history)
+    if marks:
+        lines += ["", "| milestone | first iteration | training minutes |", "| --- | --- | --- |"]
+        lines += [f"| {what} | {it} | {minutes:.1f} |" for what, it, minutes in marks]
     lines += [
         "",
         "![learning curve and range expansion](training.png)",
