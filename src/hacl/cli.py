@@ -41,6 +41,8 @@ def evaluate(
     """
     from hacl.evaluation.report import evaluate_runs
 
+    if not runs:
+        raise HaclError("hacl eval needs at least one run folder (e.g. runs/go1_hacl_seed0)")
     results = evaluate_runs(list(runs), config, out)
     for run, result in zip(runs, results, strict=True):
         where = out if out is not None and len(runs) == 1 else f"{run}/eval"
