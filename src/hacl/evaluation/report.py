@@ -95,6 +95,8 @@ def _cell(row: dict[str, float], name: str, digits: int = 2) -> str:
     mean, half = row.get(name, float("nan")), row.get(f"{name}_ci", float("nan"))
     if not math.isfinite(mean):
         return "–"
+    if row.get(f"{name}_n") == 1:
+        return f"{mean:.{digits}f} (n=1)"
     return f"{mean:.{digits}f} ± {half:.{digits}f}" if math.isfinite(half) else f"{mean:.{digits}f}"
 
 
