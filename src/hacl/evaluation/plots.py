@@ -82,7 +82,10 @@ def plot_bin_heatmaps(curricula: list[tuple[int, Any]], path: Path) -> None:
         grid = curriculum.grid
         volume = grid.as_volume(curriculum.probabilities()).sum(axis=1)  # (nx, nz)
         lim = np.asarray(grid.limits)
-        ax.imshow(volume.T, origin="lower", extent=(-lim[0], lim[0], -lim[2], lim[2]), aspect="auto", cmap="viridis")
+        image = ax.imshow(
+            volume.T, origin="lower", extent=(-lim[0], lim[0], -lim[2], lim[2]), aspect="auto", cmap="viridis"
+        )
+        fig.colorbar(image, ax=ax, fraction=0.046, label="P(cell)")
         ax.set_title(f"iteration {iteration}")
         ax.set_xlabel("vx (m/s)")
         ax.set_ylabel("wz (rad/s)")
