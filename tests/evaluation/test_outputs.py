@@ -103,3 +103,16 @@ def test_eval_and_export_bad_input_is_one_line(runs, tmp_path):
         assert done.returncode == 2, (args, done.stderr)
         assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr, done.stderr
     assert not (tmp_path / "foreign" / "export").exists()
+
+
+def test_play_without_an_opengl_backend_says_how_to_get_one_and_still_runs(runs, tmp_path, monkeypatch, capsys):
+    import mujoco
+
+    def no_gl(*args, **kwargs):
+        raise mujoco.FatalError("an OpenGL platform library has not been loaded into this process")
+
+    monkeypatch.setattr(mujoco, "Renderer", no_gl)
+    result = play(runs[0], PlayConfig(vx=1.0, seconds=0.5, video=tmp_path / "out.mp4"))
+    warning = capsys.readouterr().err.strip().splitlines()
+    assert len(warning) == 1 and "apt install" in warning[0] and "without a video" in warning[0]
+    assert result["seconds_run"] > 0 and result["video_frames"] == 0 and not (tmp_path / "out.mp4").exists()
