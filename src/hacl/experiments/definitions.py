@@ -145,7 +145,7 @@ EXPERIMENTS = {
 }
 
 
-def trials(name: str, scale: str, out: Path, threads: int = 1) -> list[Trial]:
+def trials(name: str, scale: str, out: Path, threads: int = 1, device: str = "cpu") -> list[Trial]:
     """The trials of experiment ``name`` at ``scale``, their run folders under ``out/runs/<scale>/``."""
     config = SCALES[scale]
     pool = Path(out).absolute() / "runs" / scale
@@ -162,6 +162,7 @@ def trials(name: str, scale: str, out: Path, threads: int = 1) -> list[Trial]:
             iterations=config.iterations,
             save_interval=config.save_interval,
             seed=spec.seed,
+            device=device,
             log_dir=pool,
             run_name=spec.name,
         )

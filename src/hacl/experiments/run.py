@@ -50,6 +50,8 @@ class ExperimentConfig:
     """ray: address of an existing cluster (e.g. ray://head:10001); None starts a local Ray."""
     ray_num_cpus: int | None = None
     cpus_per_trial: int = 1
+    device: str = "cpu"
+    """Where each run's PPO update trains (e.g. cuda); physics stays on the CPU."""
 
     def __post_init__(self) -> None:
         if self.scale not in definitions.SCALES:
@@ -76,7 +78,7 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     """Run (or finish) experiment ``name`` and write its results folder; returns that folder."""
     if name not in definitions.EXPERIMENTS:
         raise HaclError(f"unknown experiment '{name}' (known: {', '.join(definitions.EXPERIMENTS)})")
-    trials = definitions.trials(name, config.scale, config.out, config.threads_per_trial)
+    trials = definitions.trials(name, config.scale, config.out, config.threads_per_trial, config.device)
     pending = [t for t in trials if not is_done(t)]
     start = time.perf_counter()
     outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}

@@ -129,9 +129,10 @@ def run_trial(trial: Trial) -> dict[str, Any]:
 
 
 def _identity(config: dict[str, Any]) -> dict[str, Any]:
-    """A run's config without what does not change its results (thread counts)."""
+    """A run's config without where it ran (threads, device): trials are the same wherever they run."""
     config = yaml.safe_load(yaml.safe_dump(config))
     config["env"]["solver"].pop("nthread", None)
+    config.pop("device", None)
     return config
 
 
