@@ -70,9 +70,8 @@ def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> 
     first = config.terrain_list[0]
     plots.plot_commanded_vs_achieved(results[first]["nominal"], out / "commanded_vs_achieved.png")
     plots.plot_traces(traces[first], out / "tracking_traces.png", out / "joints_high_speed.png")
-    history = load_checkpoint(checkpoint)["history"]
-    plots.plot_range_expansion(history, out / "range_expansion.png")
-    plots.plot_learning_curves(history, out / "learning_curves.png")
+    plots.plot_range_expansion(policies.history, out / "range_expansion.png")
+    plots.plot_learning_curves(policies.history, out / "learning_curves.png")
     plots.plot_bin_heatmaps(checkpoint_curricula(run_dir, policies.config), out / "bin_probabilities.png")
     (out / "eval.md").write_text(markdown(result))
     return result

@@ -85,11 +85,14 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     wall = time.perf_counter() - start
     out = Path(config.out) / name / config.scale
     out.mkdir(parents=True, exist_ok=True)
-    rows = [trial_row(name, config.scale, t) for t in trials if is_done(t)]
+    histories = {
+        t.name: load_checkpoint(t.run_dir / "checkpoints" / "last.pt")["history"] for t in trials if is_done(t)
+    }
+    rows = [trial_row(name, config.scale, t, histories[t.name]) for t in trials if t.name in histories]
     failed = [o for o in outcomes.values() if not o.ok]
     write_csv(out / "results.csv", rows)
     (out / "table.md").write_text(table_markdown(name, config.scale, rows, failed, len(pending), wall))
-    plot_experiment(name, trials, rows, out)
+    plot_experiment(name, histories, rows, out)
     runs = {
         t.name: {
             "run_dir": str(t.run_dir),
@@ -118,11 +121,10 @@ def _command_row(rows: list[dict[str, float]], vx: float = 0.0, wz: float = 0.0)
     return next((r for r in rows if r["vx_command"] == vx and r["wz_command"] == wz), {})
 
 
-def trial_row(name: str, scale: str, trial: Trial) -> dict[str, Any]:
+def trial_row(name: str, scale: str, trial: Trial, history: list[dict[str, float]]) -> dict[str, Any]:
     """One run's numbers: its spec, the metrics at the top commands, how far its command box grew."""
     spec = definitions.spec_of(trial.name, name, scale)
     result = json.loads((trial.run_dir / "eval" / "eval.json").read_text())
-    history = load_checkpoint(trial.run_dir / "checkpoints" / "last.pt")["history"]
     flat = next(iter(result["results"].values()))["nominal"]
     vx_top = max(r["vx_command"] for r in flat)
     wz_top = max(r["wz_command"] for r in flat)
@@ -235,17 +237,17 @@ def table_markdown(
     return "\n".join(lines)
 
 
-def plot_experiment(name: str, trials: list[Trial], rows: list[dict[str, Any]], out: Path) -> None:
+def plot_experiment(
+    name: str, histories: dict[str, list[dict[str, float]]], rows: list[dict[str, Any]], out: Path
+) -> None:
     """The experiment's figure: range expansion curves (fig3, fig4) or achieved speed per group."""
     if not rows:
         return
-    done = [t for t in trials if is_done(t)]
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4))
     key = GROUP_BY.get(name, "curriculum")
     curves: dict[Any, list[np.ndarray]] = defaultdict(list)
-    for trial, row in zip(done, rows, strict=True):
-        history = load_checkpoint(trial.run_dir / "checkpoints" / "last.pt")["history"]
-        curves[row[key]].append(series(history, "curriculum/vx_max"))
+    for row in rows:
+        curves[row[key]].append(series(histories[row["run"]], "curriculum/vx_max"))
     for group, members in curves.items():
         length = min(len(m) for m in members)
         stacked = np.stack([m[:length] for m in members])

@@ -21,12 +21,13 @@ NUM_ACTIONS = 12
 
 @dataclass
 class Policies:
-    """A checkpoint's student and teacher (eval mode), its config and iteration."""
+    """A checkpoint's student and teacher (eval mode), its config, iteration and logged history."""
 
     student: StudentPolicy
     teacher: TeacherActor
     config: TrainConfig
     iteration: int
+    history: list[dict[str, float]]
 
     def act(self, observations: dict[str, np.ndarray], which: str = "student") -> np.ndarray:
         """Deterministic actions from an env's numpy observation groups (``which``: student or teacher)."""
@@ -62,4 +63,4 @@ def load_policies(path: Path) -> Policies:
     adaptation = AdaptationModule(obs["history"].shape[-1], config.policy.latent_dim, config.student.hidden_dims, "elu")
     adaptation.load_state_dict(state["student"]["adaptation"])
     teacher.eval()
-    return Policies(StudentPolicy(teacher, adaptation), teacher, config, int(state["iteration"]))
+    return Policies(StudentPolicy(teacher, adaptation), teacher, config, int(state["iteration"]), state["history"])
