@@ -17,6 +17,8 @@ from rsl_rl.modules import MLP, EmpiricalNormalization
 from tensordict import TensorDict
 from torch import nn
 
+from hacl.training.config import TrainConfig
+
 
 class TeacherActor(MLPModel):
     """rsl-rl's MLPModel on ``[policy, encoder(extrinsics)]`` (its obs set must be ``["policy", "extrinsics"]``)."""
@@ -70,6 +72,11 @@ class AdaptationModule(nn.Module):
         return self.mlp(self.normalizer(history))
 
 
+def adaptation_module(config: TrainConfig, history_dim: int) -> AdaptationModule:
+    """The adaptation module a config describes (one place, so the trainer and the loader build the same)."""
+    return AdaptationModule(history_dim, config.policy.latent_dim, config.student.hidden_dims, config.policy.activation)
+
+
 class StudentPolicy(nn.Module):
     """The deployable policy: flattened history (n, h * 45), newest last, to actions (n, 12). Deterministic.
 
@@ -99,15 +106,13 @@ class Distillation:
     def __init__(
         self,
         teacher: TeacherActor,
-        history_dim: int,
-        hidden_dims: tuple[int, ...],
+        adaptation: AdaptationModule,
         learning_rate: float,
         num_learning_epochs: int,
         num_mini_batches: int,
-        device: str = "cpu",
     ) -> None:
         self.teacher = teacher
-        self.adaptation = AdaptationModule(history_dim, teacher.latent_dim, hidden_dims, "elu").to(device)
+        self.adaptation = adaptation
         self.optimizer = torch.optim.Adam(self.adaptation.parameters(), lr=learning_rate)
         self.num_learning_epochs = num_learning_epochs
         self.num_mini_batches = num_mini_batches

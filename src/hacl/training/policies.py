@@ -12,7 +12,7 @@ from tensordict import TensorDict
 from hacl.envs.observations import POLICY_DIM
 from hacl.envs.randomization import PRIVILEGED_PARAMETERS
 from hacl.training.config import TrainConfig
-from hacl.training.models import AdaptationModule, StudentPolicy, TeacherActor
+from hacl.training.models import StudentPolicy, TeacherActor, adaptation_module
 from hacl.training.trainer import config_from_checkpoint, load_checkpoint, rsl_rl_config
 
 EXTRINSICS_DIM = 3 + len(PRIVILEGED_PARAMETERS)
@@ -60,7 +60,7 @@ def load_policies(path: Path) -> Policies:
     obs = example_observations(config)
     teacher = actor_class(obs, {"actor": ["policy", "extrinsics"]}, "actor", NUM_ACTIONS, **actor_cfg)
     teacher.load_state_dict(state["ppo"]["actor_state_dict"])
-    adaptation = AdaptationModule(obs["history"].shape[-1], config.policy.latent_dim, config.student.hidden_dims, "elu")
+    adaptation = adaptation_module(config, obs["history"].shape[-1])
     adaptation.load_state_dict(state["student"]["adaptation"])
     teacher.eval()
     return Policies(StudentPolicy(teacher, adaptation), teacher, config, int(state["iteration"]), state["history"])

@@ -34,7 +34,7 @@ from hacl.errors import HaclError
 from hacl.evaluation.plots import write_report
 from hacl.serialization import plain
 from hacl.training.config import TrainConfig
-from hacl.training.models import Distillation, StudentPolicy, TeacherActor
+from hacl.training.models import Distillation, StudentPolicy, TeacherActor, adaptation_module
 
 CHECKPOINT_FORMAT = "hacl-checkpoint-2"
 ProgressFn = Callable[[int, dict[str, float]], None]
@@ -92,12 +92,10 @@ class Trainer:
         student = config.student
         self.distillation = Distillation(
             self.alg.actor,
-            self.env.get_observations()["history"].shape[-1],
-            student.hidden_dims,
+            adaptation_module(config, self.env.get_observations()["history"].shape[-1]).to(config.device),
             student.learning_rate,
             student.num_learning_epochs,
             student.num_mini_batches,
-            config.device,
         )
         self.iteration = 0
         self.history: list[dict[str, float]] = []
