@@ -2,6 +2,7 @@
 
 import csv
 import dataclasses
+import itertools
 import os
 import signal
 import subprocess
@@ -37,7 +38,7 @@ def test_every_experiment_runs_at_smoke_scale_and_writes_a_well_formed_table(nam
     table = (out / "table.md").read_text().splitlines()
     header = next(i for i, line in enumerate(table) if line.startswith(HEADER[name]))
     width = table[header].count("|")
-    body = [line for line in table[header + 2 :] if line.startswith("|")]
+    body = list(itertools.takewhile(lambda line: line.startswith("|"), table[header + 2 :]))
     with (out / "results.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == len(definitions.trials(name, "smoke", results))
@@ -47,6 +48,11 @@ def test_every_experiment_runs_at_smoke_scale_and_writes_a_well_formed_table(nam
     assert (out / f"{name}.png").exists() and (out / "runs.json").exists()
     if name == "table2":
         assert "6.70" in table[header + 2] and "(n=1)" in table[header + 2]  # the paper's figure beside ours
+    if name != "terrain":  # the whole forward sweep: one row per group, one column per command
+        tracking = table.index("## Tracking at each forward command (wz = 0)")
+        commands = {c[0] for c in definitions.SCALES["smoke"].evaluate.commands if c[2] == 0}
+        rows_ = list(itertools.takewhile(lambda line: line.startswith("|"), table[tracking + 4 :]))
+        assert rows_[0].count("|") == len(commands) + 2 and len(rows_) == groups + 2
 
 
 def test_a_killed_experiment_reruns_only_the_missing_runs(tmp_path):

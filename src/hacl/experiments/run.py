@@ -139,7 +139,6 @@ def trial_row(name: str, scale: str, trial: Trial, history: list[dict[str, float
         "iterations": result["iteration"],
         "vx_command_top": vx_top,
         "vx_at_top": at_top.get("vx_achieved", math.nan),
-        "vx_at_6": _command_row(flat, vx=6.0).get("vx_achieved", math.nan),
         "success_at_top": at_top.get("success", math.nan),
         "S_at_top": at_top.get("stability", math.nan),
         "CoT_at_top": at_top.get("cost_of_transport", math.nan),
@@ -149,6 +148,10 @@ def trial_row(name: str, scale: str, trial: Trial, history: list[dict[str, float
         "vx_max_reached": float(np.nanmax(series(history, "curriculum/vx_max"))),
         "r_lin_last": history[-1].get("episode/r_lin", math.nan),
     }
+    for r in flat:  # every forward command, for the tracking table
+        if r["wz_command"] == 0:
+            row[f"tracking_vx_{r['vx_command']:g}"] = r["vx_achieved"]
+            row[f"tracking_success_{r['vx_command']:g}"] = r["success"]
     for terrain, conditions in result["results"].items():
         top = top_speed(conditions["nominal"])
         row[f"top_speed_{terrain}"] = top.get("vx_achieved", math.nan)
@@ -211,11 +214,13 @@ def table_markdown(
             lines.append(
                 f"| {ref.get('label', group)} | {_paper(ref.get('vx_at_7'))} "
                 f"| {cell([r['vx_at_top'] for r in members])} "
-                f"| {cell([r['vx_at_6'] for r in members])} | {cell([r['top_speed'] for r in members])} "
+                f"| {cell([r.get('tracking_vx_6', math.nan) for r in members])} "
+                f"| {cell([r['top_speed'] for r in members])} "
                 f"| {cell([r['success_at_top'] for r in members])} | {_paper(ref.get('S'))} "
                 f"| {cell([r['S_at_top'] for r in members], 3)} | {cell([r['CoT_at_top'] for r in members])} "
                 f"| {cell([r['vx_max_reached'] for r in members], 1)} |"
             )
+        lines += tracking_markdown(rows, key)
     if name == "terrain":
         terrains = [k.removeprefix("top_speed_") for k in rows[0] if k.startswith("top_speed_")] if rows else []
         flat = [r.get("top_speed_flat", math.nan) for r in rows]
@@ -235,6 +240,29 @@ def table_markdown(
         lines += ["", "## Failed runs (after one retry)", ""] + [f"- `{o.name}`: {o.error}" for o in failed]
     lines += ["", "Per-run numbers: `results.csv`; commit and config of every run: `runs.json`.", ""]
     return "\n".join(lines)
+
+
+def tracking_markdown(rows: list[dict[str, Any]], key: str) -> list[str]:
+    """Achieved vx and success at every forward command, per group: the whole sweep, not only its top."""
+    commands = sorted({float(k.removeprefix("tracking_vx_")) for r in rows for k in r if k.startswith("tracking_vx_")})
+    lines = [
+        "",
+        "## Tracking at each forward command (wz = 0)",
+        "",
+        "Cells: achieved vx (m/s) over the steady part of the episodes, mean ± 95 % CI over the seeds that "
+        "had any steady time (n); then success (still up at the end), mean over all seeds.",
+        "",
+        f"| {key} | " + " | ".join(f"{c:g} m/s" for c in commands) + " |",
+        "|" + " --- |" * (len(commands) + 1),
+    ]
+    for group, members in grouped(rows, key).items():
+        cells = []
+        for c in commands:
+            success = [r.get(f"tracking_success_{c:g}", math.nan) for r in members]
+            rate = np.nanmean(success) if np.isfinite(success).any() else math.nan
+            cells.append(f"{cell([r.get(f'tracking_vx_{c:g}', math.nan) for r in members])}, {100 * rate:.0f} %")
+        lines.append(f"| {group} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def plot_experiment(
