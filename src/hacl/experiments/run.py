@@ -286,22 +286,22 @@ def plot_experiment(
                 np.arange(1, length + 1), stacked.min(0), stacked.max(0), color=line.get_color(), alpha=0.2
             )
     left.set_xlabel("iteration")
-    left.set_ylabel("active box vx_max (m/s); band: min-max over seeds")
+    left.set_ylabel("active box vx_max (m/s)")
+    left.set_title("range expansion: mean over seeds, band min-max", fontsize=9)
     left.grid(alpha=0.3)
     left.legend(fontsize=7)
     groups = grouped(rows, key)
     labels = [str(g) for g in groups]
     for offset, (metric, label) in enumerate((("vx_at_top", "vx at top command"), ("top_speed", "top speed"))):
-        means, errs = [], []
-        for members in groups.values():
-            values = np.array([m[metric] for m in members], dtype=np.float64)
-            values = values[np.isfinite(values)]
-            mean, half = mean_ci(values) if len(values) else (math.nan, 0.0)
-            means.append(mean)
-            errs.append(half)
-        right.bar(np.arange(len(labels)) + 0.4 * offset, means, 0.4, yerr=errs, capsize=3, label=label)
+        x = np.arange(len(labels)) + 0.4 * offset
+        seeds = [np.array([m[metric] for m in members], dtype=np.float64) for members in groups.values()]
+        means = [np.nanmean(v) if np.isfinite(v).any() else math.nan for v in seeds]
+        bars = right.bar(x, means, 0.4, label=label, alpha=0.7)
+        for xi, values in zip(x, seeds, strict=True):
+            right.plot(np.full(len(values), xi), values, "o", color=bars.patches[0].get_facecolor(), mec="k", ms=4)
     right.set_xticks(np.arange(len(labels)) + 0.2, labels, rotation=30, fontsize=8)
-    right.set_ylabel("achieved vx (m/s), mean ± 95 % CI")
+    right.set_ylabel("achieved vx (m/s)")
+    right.set_title("bars: mean over seeds, dots: each seed (95 % CIs: table.md)", fontsize=9)
     right.grid(alpha=0.3, axis="y")
     right.legend(fontsize=7)
     fig.tight_layout()
