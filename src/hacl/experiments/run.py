@@ -147,6 +147,7 @@ def trial_row(name: str, scale: str, trial: Trial, history: list[dict[str, float
         "top_speed": top_speed(flat).get("vx_achieved", math.nan),
         "vx_max_reached": float(np.nanmax(series(history, "curriculum/vx_max"))),
         "r_lin_last": history[-1].get("episode/r_lin", math.nan),
+        "train_minutes": history[-1].get("perf/wall_s", math.nan) / 60,
     }
     for r in flat:  # every forward command, for the tracking table
         if r["wz_command"] == 0:
@@ -199,7 +200,9 @@ def table_markdown(
         f"{info.iterations} iterations, seeds {list(info.seeds)}). {trained} run(s) trained or finished by this "
         f"call in {wall / 60:.1f} min; the others were reused. Cells: mean ± 95 % CI over seeds (n). "
         "Evaluation: the student policy, deterministic, at fixed commands (`hacl eval`). Our S is -(weighted "
-        "penalties), 0 best; the paper's S is a positive score of unstated scale, so only the ordering compares.",
+        "penalties), 0 best; the paper's S is a positive score of unstated scale, so only the ordering compares. "
+        "training (min): each run's training wall time, summed over resumes (it depends on what else shared the "
+        "machine; evaluation not included).",
         "",
     ]
     if name in ("table2", "table3", "fig3", "fig4", "morphology"):
@@ -207,8 +210,8 @@ def table_markdown(
         paper = {"table2": definitions.PAPER_TABLE2, "table3": definitions.PAPER_TABLE3}.get(name, {})
         vx_top = rows[0]["vx_command_top"] if rows else 7.0
         head = f"| {key} | vx at {vx_top:g} m/s (paper) | vx at {vx_top:g} m/s | vx at 6 m/s | top speed | "
-        head += "success at top cmd | S (paper) | S | CoT | box vx_max reached |"
-        lines += [head, "|" + " --- |" * 10]
+        head += "success at top cmd | S (paper) | S | CoT | box vx_max reached | training (min) |"
+        lines += [head, "|" + " --- |" * 11]
         for group, members in grouped(rows, key).items():
             ref = paper.get(group, {})
             lines.append(
@@ -218,7 +221,8 @@ def table_markdown(
                 f"| {cell([r['top_speed'] for r in members])} "
                 f"| {cell([r['success_at_top'] for r in members])} | {_paper(ref.get('S'))} "
                 f"| {cell([r['S_at_top'] for r in members], 3)} | {cell([r['CoT_at_top'] for r in members])} "
-                f"| {cell([r['vx_max_reached'] for r in members], 1)} |"
+                f"| {cell([r['vx_max_reached'] for r in members], 1)} "
+                f"| {cell([r['train_minutes'] for r in members], 1)} |"
             )
         lines += tracking_markdown(rows, key)
     if name == "terrain":
