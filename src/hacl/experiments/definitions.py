@@ -51,7 +51,7 @@ SCALES: dict[str, Scale] = {
         seeds=(0, 1),
         evaluate=EvalConfig(episodes=8),
         save_interval=20,
-        description="the cpu preset, 120 iterations (~6-7 min per run on 2 cores), 2 seeds: table2 + table3 ≈ 2 h",
+        description="the cpu preset, 120 iterations (~7.5 min per run on 2 cores), 2 seeds: table2 + table3 took 2.5 h",
     ),
     "paper": Scale(
         num_envs=4096,
