@@ -102,9 +102,9 @@ def test_local_and_ray_engines_give_the_same_table(tmp_path):
     local = run_experiment("fig3", ExperimentConfig(scale="smoke", out=tmp_path / "local", workers=2))
     ray = run_experiment("fig3", ExperimentConfig(scale="smoke", out=tmp_path / "ray", engine="ray", ray_num_cpus=2))
 
-    def numbers(out):
+    def numbers(out):  # every column but the wall time
         with (out / "results.csv").open() as f:
-            return [{k: v for k, v in row.items() if k != "run_dir"} for row in csv.DictReader(f)]
+            return [{k: v for k, v in row.items() if k != "train_minutes"} for row in csv.DictReader(f)]
 
     assert numbers(local) == numbers(ray)
 
