@@ -176,6 +176,13 @@ def grouped(rows: list[dict[str, Any]], key: str) -> dict[Any, list[dict[str, An
     return dict(groups)
 
 
+def finite_mean(values: list[float] | np.ndarray) -> float:
+    """Mean of the finite values; NaN when there are none."""
+    finite = np.asarray(values, dtype=np.float64)
+    finite = finite[np.isfinite(finite)]
+    return float(finite.mean()) if len(finite) else math.nan
+
+
 def cell(values: list[float], digits: int = 2) -> str:
     """``mean ± CI (n)`` of the finite values."""
     finite = np.array([v for v in values if isinstance(v, int | float) and math.isfinite(v)])
@@ -262,8 +269,7 @@ def tracking_markdown(rows: list[dict[str, Any]], key: str) -> list[str]:
     for group, members in grouped(rows, key).items():
         cells = []
         for c in commands:
-            success = [r.get(f"tracking_success_{c:g}", math.nan) for r in members]
-            rate = np.nanmean(success) if np.isfinite(success).any() else math.nan
+            rate = finite_mean([r.get(f"tracking_success_{c:g}", math.nan) for r in members])
             cells.append(f"{cell([r.get(f'tracking_vx_{c:g}', math.nan) for r in members])}, {100 * rate:.0f} %")
         lines.append(f"| {group} | " + " | ".join(cells) + " |")
     return lines
@@ -299,7 +305,7 @@ def plot_experiment(
     for offset, (metric, label) in enumerate((("vx_at_top", "vx at top command"), ("top_speed", "top speed"))):
         x = np.arange(len(labels)) + 0.4 * offset
         seeds = [np.array([m[metric] for m in members], dtype=np.float64) for members in groups.values()]
-        means = [np.nanmean(v) if np.isfinite(v).any() else math.nan for v in seeds]
+        means = [finite_mean(v) for v in seeds]
         bars = right.bar(x, means, 0.4, label=label, alpha=0.7)
         for xi, values in zip(x, seeds, strict=True):
             right.plot(np.full(len(values), xi), values, "o", color=bars.patches[0].get_facecolor(), mec="k", ms=4)
