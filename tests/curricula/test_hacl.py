@@ -1,4 +1,5 @@
-"""HA-Greedy (eqs. 6-8) against hand computations, with the predictor's scores fixed by the test."""
+"""HA-Greedy (eqs. 6-8) against hand computations, with the predictor's scores fixed by the test, and the
+behaviour of each weight rule under rewards that favour one direction."""
 
 import numpy as np
 import pytest
@@ -21,7 +22,9 @@ def _scores(n):
 
 
 def test_weight_update_and_normalisation_by_hand():
-    c = make_curriculum("hacl", grid=SMALL, alpha=0.75, kappa=0.2, eps=1e-3, expansion=NO_EXPANSION)
+    c = make_curriculum(
+        "hacl", grid=SMALL, alpha=0.75, kappa=0.2, eps=1e-3, weight_rule="paper", expansion=NO_EXPANSION
+    )
     n = c.grid.num_bins
     _with_fixed_scores(c, _scores(n))
     active = c.grid.active_mask(c.half_width)
@@ -37,7 +40,7 @@ def test_weight_update_and_normalisation_by_hand():
 
 
 def test_eps_normalisation_by_hand():
-    c = make_curriculum("hacl", grid=SMALL, eps=1e-3)
+    c = make_curriculum("hacl", grid=SMALL, eps=1e-3, weight_rule="paper")
     active = np.flatnonzero(c.grid.active_mask(c.half_width))
     c.weights[active] = 0.0
     c.weights[active[:3]] = [1.0, 0.0, 0.5]
@@ -66,8 +69,8 @@ def test_centered_rule_by_hand_lets_weights_fall():
 
 @pytest.mark.parametrize("predictor", ["gru", "mlp"])
 def test_paper_rule_saturates_to_uniform(predictor):
-    """SPEC: with u >= 0 the literal eq. 7 only raises weights, so pi_meta becomes uniform."""
-    c = make_curriculum("hacl", predictor=predictor, seed=1, expansion=NO_EXPANSION)
+    """With u >= 0 the literal eq. 7 only raises weights, so pi_meta becomes uniform (by volume: eq. 9)."""
+    c = make_curriculum("hacl", predictor=predictor, seed=1, weight_rule="paper", expansion=NO_EXPANSION)
     rng = np.random.default_rng(0)
     previous = c.weights.copy()
     for _ in range(40):
@@ -76,8 +79,7 @@ def test_paper_rule_saturates_to_uniform(predictor):
         assert np.all(c.weights >= previous)
         previous = c.weights.copy()
     assert c.stats()["saturated_fraction"] == 1.0
-    p = c.probabilities()[c.grid.active_mask(c.half_width)]
-    assert p.max() - p.min() < 1e-12
+    np.testing.assert_allclose(c.probabilities(), c.volume() / c.volume().sum(), atol=1e-12)  # uniform in the box
 
 
 def test_centered_rule_keeps_the_distribution_shaped():
@@ -106,3 +108,78 @@ def test_predictor_learns_inside_a_trainers_inference_mode():
     after = list(c.predictor.model.parameters())
     assert any(not torch.equal(a, b) for a, b in zip(after, before, strict=True))
     assert np.isfinite(c.stats()["predictor_loss"])
+
+
+def test_leaky_rule_temperature_and_frontier_share_by_hand():
+    grid = GridConfig(limits=(2.0, 1.0, 1.0), bins=(8, 2, 2), initial=(1.0, 1.0, 1.0))
+    c = make_curriculum(
+        "hacl", grid=grid, alpha=0.75, kappa=0.2, leak=0.2, temperature=0.5, frontier_share=0.25, eps=1e-3,
+        expansion=NO_EXPANSION,
+    )
+    n = c.grid.num_bins
+    _with_fixed_scores(c, _scores(n))
+    active = c.grid.active_mask(c.half_width)
+    u = 0.75 * np.arange(n) / n + 0.25 * (1 - np.arange(n) / n)
+    w = np.zeros(n)
+    for _ in range(3):
+        c.update([int(np.flatnonzero(active)[0])], [0.5], [0.5])
+        w = np.where(active, np.clip(0.8 * w + 0.2 * u, 0, 1), 0.0)
+    np.testing.assert_allclose(c.weights, w)
+    ranked = np.where(active, (w + 1e-3) ** 2, 0.0)
+    # vx in [-1, 1] holds cells 2..5 of 8; the open frontier is the vx edge cells (vy and wz are at their limits)
+    frontier = active & np.isin(c.grid.cell_index[:, 0], [2, 5])
+    expected = 0.75 * ranked / ranked.sum() + 0.25 * frontier / frontier.sum()
+    np.testing.assert_allclose(c.probabilities(), expected)
+
+
+def _forward_rewards(commands, rng):
+    """Tracking is good going forward, poor backward (and noisy): a policy that only learnt to run forward."""
+    vx = commands[:, 0]
+    r_lin = np.clip(np.where(vx > 0, 0.9, 0.2) + 0.05 * rng.standard_normal(len(vx)), 0, 1)
+    return r_lin, np.clip(0.6 + 0.05 * rng.standard_normal(len(vx)), 0, 1)
+
+
+@pytest.mark.parametrize("predictor", ["gru", "mlp"])
+def test_default_rule_ranks_bins_by_predicted_return_and_keeps_the_frontier(predictor):
+    """Issue 11: after 200 updates the default HACL draws vx > 0 at least twice as often as vx < 0, and the
+    forward frontier still gets at least half its share of the active volume."""
+    c = make_curriculum("hacl", predictor=predictor, seed=0, expansion=NO_EXPANSION)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        bins, commands = c.sample(64)
+        c.update(bins, *_forward_rewards(commands, rng))
+    _, commands = c.sample(20_000)
+    forward, backward = (commands[:, 0] > 0).sum(), (commands[:, 0] < 0).sum()
+    assert forward >= 2 * backward
+    p, volume = c.probabilities(), c.volume()
+    edge = c.grid.cell_high[:, 0] >= c.half_width[0]
+    forward_frontier = edge & (volume > 0)
+    assert p[forward_frontier].sum() >= 0.5 * volume[forward_frontier].sum() / volume.sum()
+    stats = c.stats()
+    assert stats["entropy_normalised"] < 0.95 and stats["spearman_pi_utility"] > 0.5
+
+
+def test_paper_rule_ignores_the_same_signal():
+    """The literal eq. 7 under the same rewards: pi_meta is uniform by volume, forward and backward alike."""
+    c = make_curriculum("hacl", predictor="mlp", seed=0, weight_rule="paper", expansion=NO_EXPANSION)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        bins, commands = c.sample(64)
+        c.update(bins, *_forward_rewards(commands, rng))
+    np.testing.assert_allclose(c.probabilities(), c.volume() / c.volume().sum(), atol=1e-12)
+    assert c.stats()["density_ratio"] == pytest.approx(1.0)
+
+
+def test_compare_predictor_reports_how_far_apart_the_two_distributions_are():
+    c = make_curriculum("hacl", predictor="gru", compare_predictor="mlp", seed=0, expansion=NO_EXPANSION)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        bins, commands = c.sample(64)
+        c.update(bins, *_forward_rewards(commands, rng))
+    kl = c.stats()["kl_compare_predictor"]
+    assert np.isfinite(kl) and kl > 0
+    same = make_curriculum("hacl", predictor="mlp", compare_predictor="mlp", seed=0, expansion=NO_EXPANSION)
+    for _ in range(5):
+        bins, commands = same.sample(64)
+        same.update(bins, *_forward_rewards(commands, rng))
+    assert same.stats()["kl_compare_predictor"] == pytest.approx(0.0, abs=1e-12)

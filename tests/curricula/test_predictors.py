@@ -20,7 +20,7 @@ def _stationary_map():
 @pytest.mark.parametrize("kind", PREDICTORS)
 def test_predictor_learns_a_stationary_map(kind):
     true = _stationary_map()
-    p = OnlinePredictor(HACLConfig(predictor=kind), GRID, seed=0)
+    p = OnlinePredictor(kind, HACLConfig(), GRID, seed=0)
     rng = np.random.default_rng(0)
     initial_mse = np.mean((p.score_all() - true) ** 2)
     losses = []
@@ -49,7 +49,7 @@ def _regime_stream(seed, updates, batch):
 
 
 def _late_prediction_error(kind):
-    p = OnlinePredictor(HACLConfig(predictor=kind), GRID, seed=0)
+    p = OnlinePredictor(kind, HACLConfig(), GRID, seed=0)
     errors = []
     for bins, r_lin, r_ang in zip(*_regime_stream(seed=1, updates=300, batch=32), strict=True):
         rewards = torch.from_numpy(np.stack([r_lin, r_ang], axis=1).astype(np.float32))

@@ -62,7 +62,7 @@ class ALPGMM(Curriculum):
         self.gmm_weights = np.zeros(0)
         self.gmm_means = np.zeros((0, 4))
         self.gmm_covariances = np.zeros((0, 4, 4))
-        self._uniform = normalise(grid.overlap_volume(grid.limits), grid.active_mask(grid.limits))
+        self._uniform = normalise(np.zeros(grid.num_bins), grid.overlap_volume(grid.limits))
         self._tasks = grid.centers / grid.limits
 
     @property
@@ -81,7 +81,7 @@ class ALPGMM(Curriculum):
         for q, mean, cov in zip(self._component_probabilities(), self.gmm_means, self.gmm_covariances, strict=True):
             density += q * multivariate_normal(mean[:3], cov[:3, :3], allow_singular=True).pdf(self._tasks)
         rf = self.config.random_fraction
-        return rf * self._uniform + (1 - rf) * normalise(density, density >= 0)
+        return rf * self._uniform + (1 - rf) * normalise(np.clip(density, 0.0, None), self._uniform)
 
     def _draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         limits = self.grid.limits

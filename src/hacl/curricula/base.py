@@ -26,13 +26,15 @@ STATE_FORMAT = 1
 EnvIds = np.ndarray | torch.Tensor | Sequence[int] | int
 
 
-def normalise(weights: np.ndarray, mask: np.ndarray, eps: float = 0.0) -> np.ndarray:
-    """``(w + eps) / sum(w + eps)`` over the masked cells, 0 elsewhere (eq. 8); uniform if all are 0."""
-    p = np.where(mask, np.asarray(weights, dtype=np.float64) + eps, 0.0)
+def normalise(weights: np.ndarray, volume: np.ndarray, eps: float = 0.0) -> np.ndarray:
+    """Eq. 8 with eq. 9 by overlap: ``(w + eps) |cell ∩ box| / sum``, so a cell only partly inside the box is
+    drawn in proportion to the part that is (equal weights are uniform over the box itself). A cell of
+    volume 0 (outside the box) is never drawn; if every weight is 0, the result is uniform by volume."""
+    v = np.asarray(volume, dtype=np.float64)
+    p = (np.asarray(weights, dtype=np.float64) + eps) * v
     total = p.sum()
     if not np.isfinite(total) or total <= 0.0:
-        p = mask.astype(np.float64)
-        total = p.sum()
+        p, total = v, v.sum()
     return p / total
 
 
@@ -114,16 +116,34 @@ class Curriculum(ABC):
         self.rng.bit_generator.state = state["rng"]
         self._load_state(state["sampler"])
 
+    def volume(self) -> np.ndarray:
+        """Per cell, the volume of ``cell ∩ active box`` (0 outside it): the weights of a uniform draw."""
+        return self.grid.overlap_volume(self.half_width)
+
     def stats(self) -> dict[str, float]:
-        """Scalars for logging: active box, entropy of the sampling distribution, counters, sampler's own."""
+        """Scalars for logging: active box, how alive the sampling distribution is, counters, sampler's own.
+
+        ``entropy_normalised`` is ``H(p) / log(active cells)`` (1: uniform over the cells); ``density_ratio``
+        the largest over the smallest draw density ``p / |cell ∩ box|`` over the cells that can be
+        drawn (1: uniform in the box); ``frontier_draw_share`` the probability that a draw lands in a cell on the box's edge
+        (any axis), next to ``frontier_volume_share``, the share of the box's volume those cells hold.
+        """
         p = self.probabilities()
-        active = int(self.grid.active_mask(self.half_width).sum())
+        volume = self.volume()
+        active = volume > 0
+        n_active = int(active.sum())
+        frontier = self.grid.frontier_masks(self.half_width).any(axis=0) & active
+        drawn = p > 0
+        density = p[drawn] / volume[drawn]
         out = {f"{axis}_max": float(a) for axis, a in zip(AXES, self.half_width, strict=True)}
         h = entropy(p)
         out |= {
-            "active_bins": float(active),
+            "active_bins": float(n_active),
             "entropy": h,
-            "entropy_normalised": h / np.log(active) if active > 1 else 1.0,
+            "entropy_normalised": h / np.log(n_active) if n_active > 1 else 1.0,
+            "density_ratio": float(density.max() / density.min()),
+            "frontier_draw_share": float(p[frontier].sum()),
+            "frontier_volume_share": float(volume[frontier].sum() / volume.sum()),
             "episodes": float(self.num_episodes),
             "dropped_events": float(self.num_dropped),
         }

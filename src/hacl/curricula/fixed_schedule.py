@@ -56,7 +56,7 @@ class FixedSchedule(Curriculum):
         return self._half_width
 
     def probabilities(self) -> np.ndarray:
-        return normalise(self.grid.overlap_volume(self._half_width), self.grid.active_mask(self._half_width))
+        return normalise(np.zeros(self.grid.num_bins), self.volume())
 
     def _grow(self) -> None:
         self._half_width = np.minimum(self._half_width + self.grid.step, self.grid.limits)

@@ -58,7 +58,7 @@ class GridAdaptive(Curriculum):
         return self._half_width
 
     def probabilities(self) -> np.ndarray:
-        return normalise(self.weights, self.weights > 0)
+        return normalise(self.weights, self.volume())
 
     def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         cfg = self.config

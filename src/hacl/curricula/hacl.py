@@ -6,16 +6,20 @@ Each :meth:`update` is one step ``t`` of the paper:
    observed and predicted ``[r_lin, r_ang]`` (eq. 12); its hidden state runs through the events (eq. 3);
 2. every active bin is scored from the latest hidden state, ``mu(b) = g(h, onehot(b))`` (eq. 5), and
    ``u(b) = alpha * r_lin_hat(b) + (1 - alpha) * r_ang_hat(b)`` (eq. 6);
-3. ``w(b) <- clip(w(b) + kappa * u(b), 0, 1)`` (eq. 7) and ``pi_meta = (w + eps) / sum(w + eps)`` over
-   the active cells (eq. 8);
+3. the weights move with ``u`` (eq. 7, by ``weight_rule``) and ``pi_meta`` normalises them (eq. 8);
 4. the active box grows on a frontier success (eq. 10, :mod:`hacl.curricula.expansion`).
 
 Sampling is two-stage (eq. 9): ``b ~ pi_meta``, then a command uniform in ``cell(b) ∩ active box``.
 
-``weight_rule = "paper"`` is eq. 7 as printed. With rewards in [0, 1], ``u >= 0``, so weights only rise:
-every bin reaches ``w = 1`` within ``1 / (kappa * u)`` updates and ``pi_meta`` becomes uniform over the
-active cells. ``weight_rule = "centered"`` uses ``u(b) - mean_active(u)`` instead, so bins predicted
-below the active average lose weight and the history keeps shaping the distribution.
+Eq. 7 as printed (``weight_rule="paper"``), ``w <- clip(w + kappa u, 0, 1)``, only raises weights when
+rewards lie in [0, 1]: every bin reaches 1 within ``1 / (kappa u)`` updates and ``pi_meta`` turns
+uniform, so the history stops mattering. The default reading, ``"leaky"``, is the paper's text ("chooses
+the bins with the highest predicted return while ignoring the low-return bins"):
+``w <- clip((1 - lambda) w + kappa u, 0, 1)`` has the fixed point ``kappa u / lambda`` (``= u`` at the
+defaults), so ``pi_meta`` ranks bins by predicted return for the whole run, sharpened by a temperature,
+``pi ∝ (w + eps)^(1 / T)``; and a reserved share of the draws, uniform over the open frontier cells, keeps
+the frontier that eq. 10 judges from starving. ``"centered"`` (``u - mean_active(u)``) is kept for
+comparison. docs/curricula.md has the measurements that chose the default.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from typing import Any, Literal
 
 import numpy as np
 import torch
+from scipy import stats as scipy_stats
 
 from hacl.curricula.base import normalise, register, tensor
 from hacl.curricula.expansion import ExpandingCurriculum, ExpansionConfig
@@ -32,12 +37,15 @@ from hacl.curricula.grid import CommandGrid
 from hacl.curricula.predictors import PREDICTORS, RewardPredictor, detach_state, make_predictor
 from hacl.errors import HaclError
 
+PredictorName = Literal["rnn", "lstm", "gru", "mlp", "cnn"]
+WEIGHT_RULES = ("leaky", "paper", "centered")
+
 
 @dataclass(frozen=True)
 class HACLConfig:
     """HA-Greedy and its predictor; defaults are the paper's where it gives one."""
 
-    predictor: Literal["rnn", "lstm", "gru", "mlp", "cnn"] = "gru"
+    predictor: PredictorName = "gru"
     """Reward predictor: recurrent (rnn, lstm, gru) or the non-history ablations (mlp, cnn)."""
     alpha: float = 0.5
     """Utility mix u = alpha r_lin + (1 - alpha) r_ang (eq. 6; the paper gives no value)."""
@@ -45,10 +53,20 @@ class HACLConfig:
     """HA-Greedy step size (eq. 7: 0.2)."""
     eps: float = 1e-3
     """Floor added to every active weight before normalising (eq. 8: 1e-3)."""
-    weight_rule: Literal["paper", "centered"] = "paper"
-    """'paper': eq. 7 as printed (weights only rise); 'centered': utility minus its active mean."""
+    weight_rule: Literal["leaky", "paper", "centered"] = "leaky"
+    """'leaky': w <- clip((1 - leak) w + kappa u, 0, 1), pi ranks bins by predicted return (default);
+    'paper': eq. 7 as printed (weights only rise; pi turns uniform); 'centered': u minus its active mean."""
+    leak: float = 0.2
+    """lambda of the leaky rule: the weights follow kappa u / lambda (= u at kappa = lambda = 0.2)."""
+    temperature: float = 0.25
+    """Leaky rule: pi ∝ (w + eps)^(1 / temperature); below 1 sharpens the ranking by predicted return."""
+    frontier_share: float = 0.25
+    """Leaky rule: this share of the draws goes uniformly to the open frontier cells (eq. 10's judges)."""
     initial_weight: float = 0.0
     """Weight of a bin before its first update (all equal: pi_meta starts uniform)."""
+    compare_predictor: PredictorName | None = None
+    """Diagnostic: a second predictor and weight set fed the same events, never sampled from; stats()
+    reports the KL divergence of pi_meta from its distribution (e.g. 'mlp' beside the default 'gru')."""
     hidden_dim: int = 64
     """Hidden size of the recurrent cell and of the head's MLP."""
     embed_dim: int = 32
@@ -63,14 +81,20 @@ class HACLConfig:
     """When the active box grows (eq. 10)."""
 
     def __post_init__(self) -> None:
-        if self.predictor not in PREDICTORS:
-            raise HaclError(f"unknown predictor '{self.predictor}' (known: {', '.join(PREDICTORS)})")
-        if self.weight_rule not in ("paper", "centered"):
-            raise HaclError(f"unknown weight_rule '{self.weight_rule}' (known: paper, centered)")
+        for name in (self.predictor, self.compare_predictor):
+            if name is not None and name not in PREDICTORS:
+                raise HaclError(f"unknown predictor '{name}' (known: {', '.join(PREDICTORS)})")
+        if self.weight_rule not in WEIGHT_RULES:
+            raise HaclError(f"unknown weight_rule '{self.weight_rule}' (known: {', '.join(WEIGHT_RULES)})")
         if not 0.0 <= self.alpha <= 1.0:
             raise HaclError(f"hacl.alpha must lie in [0, 1], got {self.alpha}")
-        if self.kappa <= 0 or self.eps <= 0:
-            raise HaclError(f"hacl.kappa and hacl.eps must be positive, got {self.kappa}, {self.eps}")
+        if self.kappa <= 0 or self.eps <= 0 or self.temperature <= 0:
+            raise HaclError(
+                f"hacl.kappa, eps and temperature must be positive, got {self.kappa}, {self.eps}, {self.temperature}"
+            )
+        if not 0.0 < self.leak <= 1.0 or not 0.0 <= self.frontier_share < 1.0:
+            raise HaclError(f"hacl.leak must lie in (0, 1] and frontier_share in [0, 1), got {self.leak}, "
+                            f"{self.frontier_share}")
         if not 0.0 <= self.initial_weight <= 1.0:
             raise HaclError(f"hacl.initial_weight must lie in [0, 1], got {self.initial_weight}")
         if min(self.hidden_dim, self.embed_dim, self.bptt_length) < 1 or self.learning_rate <= 0:
@@ -80,10 +104,10 @@ class HACLConfig:
 class OnlinePredictor:
     """A reward predictor trained online on the event stream, with its optimiser and hidden state."""
 
-    def __init__(self, config: HACLConfig, grid: CommandGrid, seed: int) -> None:
+    def __init__(self, name: str, config: HACLConfig, grid: CommandGrid, seed: int) -> None:
         self.config = config
         self.model: RewardPredictor = make_predictor(
-            config.predictor, grid.shape, config.hidden_dim, config.embed_dim, config.bptt_length, seed
+            name, grid.shape, config.hidden_dim, config.embed_dim, config.bptt_length, seed
         )
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=config.learning_rate)
         self.state = self.model.initial_state()
@@ -133,6 +157,52 @@ class OnlinePredictor:
         self.last_loss = float(state["last_loss"])
 
 
+class HAGreedy:
+    """A predictor and the bin weights it drives (eqs. 5-8): HACL's sampler, or its diagnostic twin."""
+
+    def __init__(self, predictor: str, config: HACLConfig, grid: CommandGrid, seed: int) -> None:
+        self.config = config
+        self.predictor = OnlinePredictor(predictor, config, grid, seed)
+        self.weights = np.full(grid.num_bins, config.initial_weight)
+        self.utility = np.zeros(grid.num_bins)
+        """u(b) of eq. 6 at the last update (before centring)."""
+
+    def learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray, active: np.ndarray) -> None:
+        """Train the predictor on the events, score every bin, move the active weights (eq. 7 by rule)."""
+        cfg = self.config
+        self.predictor.observe(bin_ids, r_lin, r_ang)
+        predicted = self.predictor.score_all()
+        self.utility = u = cfg.alpha * predicted[:, 0] + (1.0 - cfg.alpha) * predicted[:, 1]
+        w = self.weights[active]
+        if cfg.weight_rule == "leaky":
+            w = (1.0 - cfg.leak) * w + cfg.kappa * u[active]
+        elif cfg.weight_rule == "centered":
+            w = w + cfg.kappa * (u[active] - u[active].mean())
+        else:
+            w = w + cfg.kappa * u[active]
+        self.weights[active] = np.clip(w, 0.0, 1.0)
+
+    def probabilities(self, volume: np.ndarray, frontier: np.ndarray) -> np.ndarray:
+        """pi_meta by eq. 8 (and, under the leaky rule, the temperature and the reserved frontier share)."""
+        cfg = self.config
+        if cfg.weight_rule != "leaky":
+            return normalise(self.weights, volume, cfg.eps)
+        p = normalise((self.weights + cfg.eps) ** (1.0 / cfg.temperature), volume)
+        frontier = frontier & (volume > 0)
+        if cfg.frontier_share == 0.0 or not frontier.any():
+            return p
+        reserve = np.where(frontier, volume, 0.0)
+        return (1.0 - cfg.frontier_share) * p + cfg.frontier_share * reserve / reserve.sum()
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"weights": tensor(self.weights), "utility": tensor(self.utility), "predictor": self.predictor.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.weights = state["weights"].numpy().copy()
+        self.utility = state["utility"].numpy().copy()
+        self.predictor.load_state_dict(state["predictor"])
+
+
 @register
 class HACL(ExpandingCurriculum):
     """History-Aware Curriculum Learning (HA-Greedy over predicted rewards)."""
@@ -142,45 +212,56 @@ class HACL(ExpandingCurriculum):
 
     def __init__(self, grid: CommandGrid, config: HACLConfig, seed: int = 0) -> None:
         super().__init__(grid, config, seed)
-        self.predictor = OnlinePredictor(config, grid, seed)
-        self.weights = np.full(grid.num_bins, config.initial_weight)
-        self._last_utility = np.zeros(grid.num_bins)
+        self.sampler = HAGreedy(config.predictor, config, grid, seed)
+        self.twin = None if config.compare_predictor is None else HAGreedy(config.compare_predictor, config, grid, seed)
+
+    @property
+    def predictor(self) -> OnlinePredictor:
+        return self.sampler.predictor
+
+    @property
+    def weights(self) -> np.ndarray:
+        return self.sampler.weights
 
     def probabilities(self) -> np.ndarray:
-        return normalise(self.weights, self.active, self.config.eps)
-
-    def utility(self, predicted: np.ndarray) -> np.ndarray:
-        """Eq. 6, centred on the active mean under ``weight_rule='centered'``."""
-        a = self.config.alpha
-        u = a * predicted[:, 0] + (1.0 - a) * predicted[:, 1]
-        if self.config.weight_rule == "centered":
-            u = u - u[self.active].mean()
-        return u
+        return self.sampler.probabilities(self.volume(), self.expansion.open_frontier)
 
     def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
-        self.predictor.observe(bin_ids, r_lin, r_ang)
         active = self.active
-        u = self.utility(self.predictor.score_all())
-        self.weights[active] = np.clip(self.weights[active] + self.config.kappa * u[active], 0.0, 1.0)
-        self._last_utility = u
+        for greedy in (self.sampler, self.twin):
+            if greedy is not None:
+                greedy.learn(bin_ids, r_lin, r_ang, active)
 
     def _own_state(self) -> dict[str, Any]:
-        return {
-            "weights": tensor(self.weights),
-            "last_utility": tensor(self._last_utility),
-            "predictor": self.predictor.state_dict(),
-        }
+        twin = {} if self.twin is None else {"twin": self.twin.state_dict()}
+        return {"ha_greedy": self.sampler.state_dict(), **twin}
 
     def _load_own_state(self, state: dict[str, Any]) -> None:
-        self.weights = state["weights"].numpy().copy()
-        self._last_utility = state["last_utility"].numpy().copy()
-        self.predictor.load_state_dict(state["predictor"])
+        self.sampler.load_state_dict(state["ha_greedy"])
+        if self.twin is not None:
+            if "twin" not in state:
+                raise HaclError("the curriculum state holds no compare_predictor twin")
+            self.twin.load_state_dict(state["twin"])
 
     def _stats(self) -> dict[str, float]:
-        active = self.active
-        return {
+        """Weights, and whether pi_meta follows the predicted utility (Spearman's rank correlation over the
+        active cells of the draw density ``pi / |cell ∩ box|`` and ``u``; 0 while pi_meta is uniform)."""
+        active, volume = self.active, self.volume()
+        w = self.weights[active] + self.config.eps
+        p = self.probabilities()
+        density = p[active] / volume[active]
+        u = self.sampler.utility[active]
+        rho = scipy_stats.spearmanr(density, u).statistic if np.ptp(density) > 0 and np.ptp(u) > 0 else 0.0
+        out = {
             "mean_weight": float(self.weights[active].mean()),
             "saturated_fraction": float((self.weights[active] >= 1.0).mean()),
-            "mean_utility": float(self._last_utility[active].mean()),
+            "weight_ratio": float(w.max() / w.min()),
+            "mean_utility": float(u.mean()),
+            "spearman_pi_utility": float(rho),
             "predictor_loss": self.predictor.last_loss,
         }
+        if self.twin is not None:
+            q = self.twin.probabilities(volume, self.expansion.open_frontier)
+            support = p > 0
+            out["kl_compare_predictor"] = float(np.sum(p[support] * np.log(p[support] / q[support])))
+        return out

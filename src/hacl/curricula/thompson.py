@@ -47,11 +47,11 @@ class Thompson(ExpandingCurriculum):
 
     def probabilities(self) -> np.ndarray:
         mean = (self.successes + 1) / (self.successes + self.failures + 2)
-        return normalise(mean, self.active, self.config.eps)
+        return normalise(mean, self.volume(), self.config.eps)
 
     def _draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         theta = self.rng.beta(self.successes + 1, self.failures + 1)
-        bins = draw_bins(normalise(theta, self.active, self.config.eps), n, self.rng)
+        bins = draw_bins(normalise(theta, self.volume(), self.config.eps), n, self.rng)
         return bins, self.grid.sample_in_cells(bins, self.half_width, self.rng)
 
     def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:

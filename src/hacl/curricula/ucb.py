@@ -54,7 +54,7 @@ class UCB(ExpandingCurriculum):
         return mean + self.config.exploration * np.sqrt(2.0 * np.log(t) / np.maximum(self.counts, 1))
 
     def probabilities(self) -> np.ndarray:
-        return normalise(self.weights(), self.active, self.config.eps)
+        return normalise(self.weights(), self.volume(), self.config.eps)
 
     def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         a = self.config.alpha

@@ -29,7 +29,7 @@ class Uniform(Curriculum):
         return self.grid.limits
 
     def probabilities(self) -> np.ndarray:
-        return normalise(self.grid.overlap_volume(self.half_width), self.grid.active_mask(self.half_width))
+        return normalise(np.zeros(self.grid.num_bins), self.volume())
 
     def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         return None
