@@ -113,7 +113,14 @@ def test_predictor_learns_inside_a_trainers_inference_mode():
 def test_leaky_rule_temperature_and_frontier_share_by_hand():
     grid = GridConfig(limits=(2.0, 1.0, 1.0), bins=(8, 2, 2), initial=(1.0, 1.0, 1.0))
     c = make_curriculum(
-        "hacl", grid=grid, alpha=0.75, kappa=0.2, leak=0.2, temperature=0.5, frontier_share=0.25, eps=1e-3,
+        "hacl",
+        grid=grid,
+        alpha=0.75,
+        kappa=0.2,
+        leak=0.2,
+        temperature=0.5,
+        frontier_share=0.25,
+        eps=1e-3,
         expansion=NO_EXPANSION,
     )
     n = c.grid.num_bins

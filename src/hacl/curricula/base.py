@@ -125,8 +125,9 @@ class Curriculum(ABC):
 
         ``entropy_normalised`` is ``H(p) / log(active cells)`` (1: uniform over the cells); ``density_ratio``
         the largest over the smallest draw density ``p / |cell ∩ box|`` over the cells that can be
-        drawn (1: uniform in the box); ``frontier_draw_share`` the probability that a draw lands in a cell on the box's edge
-        (any axis), next to ``frontier_volume_share``, the share of the box's volume those cells hold.
+        drawn (1: uniform in the box); ``frontier_draw_share`` the probability that a draw lands in a cell
+        on the box's edge (any axis), next to ``frontier_volume_share``, the share of the box's volume
+        those cells hold.
         """
         p = self.probabilities()
         volume = self.volume()

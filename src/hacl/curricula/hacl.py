@@ -93,8 +93,9 @@ class HACLConfig:
                 f"hacl.kappa, eps and temperature must be positive, got {self.kappa}, {self.eps}, {self.temperature}"
             )
         if not 0.0 < self.leak <= 1.0 or not 0.0 <= self.frontier_share < 1.0:
-            raise HaclError(f"hacl.leak must lie in (0, 1] and frontier_share in [0, 1), got {self.leak}, "
-                            f"{self.frontier_share}")
+            raise HaclError(
+                f"hacl.leak must lie in (0, 1] and frontier_share in [0, 1), got {self.leak}, {self.frontier_share}"
+            )
         if not 0.0 <= self.initial_weight <= 1.0:
             raise HaclError(f"hacl.initial_weight must lie in [0, 1], got {self.initial_weight}")
         if min(self.hidden_dim, self.embed_dim, self.bptt_length) < 1 or self.learning_rate <= 0:
@@ -195,7 +196,11 @@ class HAGreedy:
         return (1.0 - cfg.frontier_share) * p + cfg.frontier_share * reserve / reserve.sum()
 
     def state_dict(self) -> dict[str, Any]:
-        return {"weights": tensor(self.weights), "utility": tensor(self.utility), "predictor": self.predictor.state_dict()}
+        return {
+            "weights": tensor(self.weights),
+            "utility": tensor(self.utility),
+            "predictor": self.predictor.state_dict(),
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.weights = state["weights"].numpy().copy()
