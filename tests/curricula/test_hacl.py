@@ -110,7 +110,7 @@ def test_predictor_learns_inside_a_trainers_inference_mode():
     assert np.isfinite(c.stats()["predictor_loss"])
 
 
-def test_leaky_rule_temperature_and_frontier_share_by_hand():
+def test_leaky_rule_temperature_and_frontier_floor_by_hand():
     grid = GridConfig(limits=(2.0, 1.0, 1.0), bins=(8, 2, 2), initial=(1.0, 1.0, 1.0))
     c = make_curriculum(
         "hacl",
@@ -118,8 +118,8 @@ def test_leaky_rule_temperature_and_frontier_share_by_hand():
         alpha=0.75,
         kappa=0.2,
         leak=0.2,
-        temperature=0.5,
-        frontier_share=0.25,
+        temperature=0.25,
+        frontier_floor=0.5,
         eps=1e-3,
         expansion=NO_EXPANSION,
     )
@@ -132,10 +132,16 @@ def test_leaky_rule_temperature_and_frontier_share_by_hand():
         c.update([int(np.flatnonzero(active)[0])], [0.5], [0.5])
         w = np.where(active, np.clip(0.8 * w + 0.2 * u, 0, 1), 0.0)
     np.testing.assert_allclose(c.weights, w)
-    ranked = np.where(active, (w + 1e-3) ** 2, 0.0)
+    ranked = np.where(active, (w + 1e-3) ** 4, 0.0)
+    p = ranked / ranked.sum()
     # vx in [-1, 1] holds cells 2..5 of 8; the open frontier is the vx edge cells (vy and wz are at their limits)
     frontier = active & np.isin(c.grid.cell_index[:, 0], [2, 5])
-    expected = 0.75 * ranked / ranked.sum() + 0.25 * frontier / frontier.sum()
+    floor = 0.5 / active.sum()
+    raised = frontier & (p < floor)
+    assert raised.any() and (frontier & ~raised).any()  # the low-return edge is lifted, the high-return one is not
+    expected = np.where(raised, floor, p)
+    rest = ~frontier
+    expected[rest] *= (1 - expected[frontier].sum()) / expected[rest].sum()
     np.testing.assert_allclose(c.probabilities(), expected)
 
 

@@ -60,3 +60,23 @@ def test_sample_accepts_env_ids_of_any_kind():
     assert len(c.sample(np.arange(5))[0]) == 5
     assert len(c.sample([1, 2])[0]) == 2
     assert c.sample([])[1].shape == (0, 3)
+
+
+def test_every_sampler_starts_uniform_by_volume_over_its_initial_box(sampler_name):
+    """Issue 11 (eq. 9 by overlap): before any update the commands are uniform in the initial box, so a
+    cell only partly inside it gets only that part's share. The self-paced Gaussian is the exception: its
+    initial distribution is a Gaussian by definition (Klink et al.)."""
+    if sampler_name == "self_paced":
+        return
+    c = make_curriculum(sampler_name, seed=0)
+    volume = c.grid.overlap_volume(c.half_width)
+    calls = 2000 if sampler_name == "thompson" else 20  # Thompson redraws its weights at every call
+    commands = np.concatenate([c.sample(40_000 // calls)[1] for _ in range(calls)])
+    assert np.all(np.abs(commands) <= c.half_width + 1e-6)
+    bins = c.grid.bin_of(commands)
+    assert _chi_square_p(volume / volume.sum(), bins) > 1e-3
+    if (
+        np.ptp(volume[volume > 0]) > 1e-6 * volume.max()
+    ):  # the box cuts cells: equal weight per cell must then be rejected
+        equal_cells = np.where(volume > 0, 1.0, 0.0)
+        assert _chi_square_p(equal_cells / equal_cells.sum(), bins) < 1e-6

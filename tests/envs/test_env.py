@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 
 from hacl.curricula import make_curriculum
+from hacl.curricula.fixed_command import FixedCommand, FixedCommandConfig
+from hacl.curricula.grid import CommandGrid
 from hacl.curricula.uniform import Uniform
 from hacl.envs.config import EnvConfig
 from hacl.envs.locomotion import LocomotionEnv
@@ -126,6 +128,30 @@ def test_curriculum_gets_one_event_per_finished_episode():
     assert [e[0] for e in curriculum.events[: len(first)]] == first.tolist()  # the bin the episode was given
     assert set(first) <= set(bins_at_start)
     assert all(0.0 <= e[1] <= 1.0 and 0.0 <= e[2] <= 1.0 for e in curriculum.events)
+
+
+class StandStillRecorder(FixedCommand):
+    """Command (0, 0, 0) for every env, recording every event it is handed."""
+
+    def __init__(self):
+        super().__init__(CommandGrid(), FixedCommandConfig(commands=((0.0, 0.0, 0.0),)))
+        self.events = []
+
+    def _update(self, bin_ids, r_lin, r_ang):
+        self.events.extend(zip(r_lin.tolist(), r_ang.tolist(), strict=True))
+
+
+def test_a_fall_after_two_seconds_scores_as_a_failure_for_the_curriculum():
+    """Issue 11: the curriculum's r_lin is the episode's sum over its full length (Margolis et al.)."""
+    recorder = StandStillRecorder()
+    env = LocomotionEnv(dataclasses.replace(QUIET, episode_length_s=20.0), recorder)
+    for step in range(env.max_episode_steps):
+        if step == round(2.0 / env.dt):  # env 0 is turned upside down after 2 s of standing perfectly still
+            env.qpos[0, 3:7] = (0.0, 1.0, 0.0, 0.0)
+            env.batch.forward([0])
+        env.step(np.zeros((2, 12)))
+    (fell_lin, _), (full_lin, _) = recorder.events[:2]
+    assert full_lin > 0.9 and fell_lin <= 0.15 * full_lin
 
 
 def test_observation_groups_and_history():

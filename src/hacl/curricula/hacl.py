@@ -17,8 +17,8 @@ uniform, so the history stops mattering. The default reading, ``"leaky"``, is th
 the bins with the highest predicted return while ignoring the low-return bins"):
 ``w <- clip((1 - lambda) w + kappa u, 0, 1)`` has the fixed point ``kappa u / lambda`` (``= u`` at the
 defaults), so ``pi_meta`` ranks bins by predicted return for the whole run, sharpened by a temperature,
-``pi ∝ (w + eps)^(1 / T)``; and a reserved share of the draws, uniform over the open frontier cells, keeps
-the frontier that eq. 10 judges from starving. ``"centered"`` (``u - mean_active(u)``) is kept for
+``pi ∝ (w + eps)^(1 / T)``; and a floor on the open frontier cells (a share of what uniform sampling
+would give them) keeps the frontier that eq. 10 judges from starving. ``"centered"`` (``u - mean_active(u)``) is kept for
 comparison. docs/curricula.md has the measurements that chose the default.
 """
 
@@ -60,8 +60,9 @@ class HACLConfig:
     """lambda of the leaky rule: the weights follow kappa u / lambda (= u at kappa = lambda = 0.2)."""
     temperature: float = 0.25
     """Leaky rule: pi ∝ (w + eps)^(1 / temperature); below 1 sharpens the ranking by predicted return."""
-    frontier_share: float = 0.25
-    """Leaky rule: this share of the draws goes uniformly to the open frontier cells (eq. 10's judges)."""
+    frontier_floor: float = 0.5
+    """Leaky rule: an open frontier cell (where eq. 10 judges) is drawn at least this fraction as often as
+    under uniform sampling of the box, whatever its predicted return."""
     initial_weight: float = 0.0
     """Weight of a bin before its first update (all equal: pi_meta starts uniform)."""
     compare_predictor: PredictorName | None = None
@@ -92,9 +93,9 @@ class HACLConfig:
             raise HaclError(
                 f"hacl.kappa, eps and temperature must be positive, got {self.kappa}, {self.eps}, {self.temperature}"
             )
-        if not 0.0 < self.leak <= 1.0 or not 0.0 <= self.frontier_share < 1.0:
+        if not 0.0 < self.leak <= 1.0 or not 0.0 <= self.frontier_floor <= 1.0:
             raise HaclError(
-                f"hacl.leak must lie in (0, 1] and frontier_share in [0, 1), got {self.leak}, {self.frontier_share}"
+                f"hacl.leak and hacl.frontier_floor must lie in (0, 1] and [0, 1], got {self.leak}, {self.frontier_floor}"
             )
         if not 0.0 <= self.initial_weight <= 1.0:
             raise HaclError(f"hacl.initial_weight must lie in [0, 1], got {self.initial_weight}")
@@ -184,16 +185,21 @@ class HAGreedy:
         self.weights[active] = np.clip(w, 0.0, 1.0)
 
     def probabilities(self, volume: np.ndarray, frontier: np.ndarray) -> np.ndarray:
-        """pi_meta by eq. 8 (and, under the leaky rule, the temperature and the reserved frontier share)."""
+        """pi_meta by eq. 8 (and, under the leaky rule, the temperature and the frontier floor)."""
         cfg = self.config
         if cfg.weight_rule != "leaky":
             return normalise(self.weights, volume, cfg.eps)
         p = normalise((self.weights + cfg.eps) ** (1.0 / cfg.temperature), volume)
-        frontier = frontier & (volume > 0)
-        if cfg.frontier_share == 0.0 or not frontier.any():
+        floor = cfg.frontier_floor * volume / volume.sum()
+        raised = frontier & (p < floor)
+        if not raised.any():
             return p
-        reserve = np.where(frontier, volume, 0.0)
-        return (1.0 - cfg.frontier_share) * p + cfg.frontier_share * reserve / reserve.sum()
+        p = np.where(raised, floor, p)
+        rest = ~frontier
+        excess = p.sum() - 1.0
+        if excess < p[rest].sum():  # take the frontier's top-up from the other cells, in proportion
+            p[rest] *= 1.0 - excess / p[rest].sum()
+        return p / p.sum()
 
     def state_dict(self) -> dict[str, Any]:
         return {

@@ -7,8 +7,9 @@ position servos), then computes observations, rewards and terminations for all e
 numpy, and resets only the envs that are done.
 
 The curriculum is a side channel: at every reset the env asks it for the commands of the reset envs
-(``curriculum.sample(ids)``), and when an episode ends it hands it that episode's mean ``r_lin`` and
-``r_ang`` for the bin it was given (``curriculum.update``), one event per finished episode.
+(``curriculum.sample(ids)``), and when an episode ends it hands it that episode's ``r_lin`` and ``r_ang``
+over the full episode length (:mod:`hacl.envs.episodes`) for the bin it was given
+(``curriculum.update``), one event per finished episode.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from hacl.curricula.base import Curriculum
 from hacl.envs import observations as obs_terms
 from hacl.envs import rewards as reward_terms
 from hacl.envs.config import EnvConfig
+from hacl.envs.episodes import curriculum_signal, episode_log
 from hacl.envs.randomization import PRIVILEGED_PARAMETERS, sample_parameters
 from hacl.envs.terrains import HEIGHTFIELDS, PARKED_DEPTH, add_terrains, terrain_height
 from hacl.errors import HaclError
@@ -326,30 +328,27 @@ class LocomotionEnv:
         """Per env: are qpos and qvel all finite."""
         return np.all(np.isfinite(self.qpos), axis=1) & np.all(np.isfinite(self.qvel), axis=1)
 
+    def _finish_segments(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Hand the curriculum one event per ended episode (or command segment): the signal of
+        :func:`hacl.envs.episodes.curriculum_signal`, over the steps the segment could have run."""
+        left = self.max_episode_steps - self.episode_step[ids]
+        if self.config.command_resample_s is not None:
+            left = np.minimum(left, round(self.config.command_resample_s / self.dt) - self.steps_run[ids])
+        steps = self.steps_run[ids]
+        r_lin, r_ang = curriculum_signal(self.episode_r_lin[ids], self.episode_r_ang[ids], steps, np.maximum(left, 0))
+        if self.curriculum is not None and len(ids):
+            self.curriculum.update(self.bins[ids], r_lin, r_ang)
+        return r_lin, r_ang
+
     def _finish_episodes(self, ids: np.ndarray) -> dict[str, float]:
-        """Hand the curriculum one event per finished episode; episode statistics for the log."""
+        """Feed the curriculum the episodes that ended; their statistics for the log."""
         if len(ids) == 0:
             return {}
+        r_lin, r_ang = self._finish_segments(ids)
         steps = np.maximum(self.steps_run[ids], 1)
-        mean_lin = self.episode_r_lin[ids] / steps
-        mean_ang = self.episode_r_ang[ids] / steps
-        if self.curriculum is not None:
-            self.curriculum.update(self.bins[ids], mean_lin, mean_ang)
-        log = {}
-        cmd = self.commands[ids]
-        forward = (np.abs(cmd[:, 0] - 1.0) < 0.3) & (np.abs(cmd[:, 1]) < 0.3) & (np.abs(cmd[:, 2]) < 0.5)
-        if forward.any():  # the issue's learning bar: r_lin on forward commands of about 1 m/s
-            log["episode/r_lin_forward_1ms"] = float(mean_lin[forward].mean())
-        fastest = cmd[:, 0] >= 0.9 * self.commands[:, 0].max()
-        if self.commands[:, 0].max() > 0 and fastest.any():
-            log["episode/vx_fastest_command"] = float(cmd[fastest, 0].mean())
-        return log | {
-            "episode/r_lin": float(mean_lin.mean()),
-            "episode/r_ang": float(mean_ang.mean()),
-            "episode/length_s": float(steps.mean() * self.dt),
-            "episode/return": float(self.episode_return[ids].mean()),
-            "episode/count": float(len(ids)),
-        }
+        return episode_log(
+            self.commands[ids], self.commands[:, 0].max(), r_lin, r_ang, steps, self.episode_return[ids], self.dt
+        )
 
     def _resample_commands(self) -> None:
         """Mid-episode resampling: the finished command segment is an event of its own."""
@@ -357,8 +356,7 @@ class LocomotionEnv:
         ids = np.flatnonzero(self.steps_run >= every)
         if len(ids) == 0 or self.curriculum is None:
             return
-        steps = self.steps_run[ids]
-        self.curriculum.update(self.bins[ids], self.episode_r_lin[ids] / steps, self.episode_r_ang[ids] / steps)
+        self._finish_segments(ids)
         self.episode_r_lin[ids] = 0.0
         self.episode_r_ang[ids] = 0.0
         self.steps_run[ids] = 0
