@@ -18,8 +18,8 @@ the bins with the highest predicted return while ignoring the low-return bins"):
 ``w <- clip((1 - lambda) w + kappa u, 0, 1)`` has the fixed point ``kappa u / lambda`` (``= u`` at the
 defaults), so ``pi_meta`` ranks bins by predicted return for the whole run, sharpened by a temperature,
 ``pi ∝ (w + eps)^(1 / T)``; and a floor on the open frontier cells (a share of what uniform sampling
-would give them) keeps the frontier that eq. 10 judges from starving. ``"centered"`` (``u - mean_active(u)``) is kept for
-comparison. docs/curricula.md has the measurements that chose the default.
+would give them) keeps the frontier that eq. 10 judges from starving. ``"centered"``
+(``u - mean_active(u)``) is kept for comparison. docs/curricula.md has the measurements that chose the default.
 """
 
 from __future__ import annotations
@@ -95,7 +95,8 @@ class HACLConfig:
             )
         if not 0.0 < self.leak <= 1.0 or not 0.0 <= self.frontier_floor <= 1.0:
             raise HaclError(
-                f"hacl.leak and hacl.frontier_floor must lie in (0, 1] and [0, 1], got {self.leak}, {self.frontier_floor}"
+                f"hacl.leak must lie in (0, 1] and hacl.frontier_floor in [0, 1], "
+                f"got {self.leak} and {self.frontier_floor}"
             )
         if not 0.0 <= self.initial_weight <= 1.0:
             raise HaclError(f"hacl.initial_weight must lie in [0, 1], got {self.initial_weight}")
