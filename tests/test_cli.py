@@ -61,6 +61,22 @@ def test_bad_option_and_impossible_grid_are_one_line(tmp_path):
     assert "Traceback" not in result.stderr
 
 
+def test_wrong_typed_curriculum_option_is_one_line_before_any_folder(tmp_path):
+    """Issue 11: typed curriculum options are checked by the parser, before the run folder exists."""
+    log_dir = tmp_path / "runs"
+    for args in (
+        ("--curriculum.kappa", "abc"),
+        ("--curriculum.expansion", "5"),
+        ("--curriculum", "grid_adaptive", "--curriculum.kappa", "0.1"),
+        ("--curriculum", "hcal"),
+        ("--curriculum.weight-rule", "greedy"),
+    ):
+        result = _run_cli("train", "--log-dir", str(log_dir), "--iterations", "1", *args)
+        assert result.returncode == 2 and "Traceback" not in result.stderr, args
+        assert result.stderr.count("\n") == 1 and result.stderr.startswith("hacl: error: "), result.stderr
+    assert not log_dir.exists()
+
+
 def test_unwritable_output_is_one_line(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -91,12 +92,59 @@ def experiment(
 
 
 COMMANDS = {"testbed": testbed, "eval": evaluate, "play": play, "export": export, "experiment": experiment}
-TRAIN_HELP = """usage: hacl train [--preset {default,cpu}] [--resume RUN] [TrainConfig options ...]
+TRAIN_HELP = """usage: hacl train [--preset {default,cpu}] [--resume RUN] [--curriculum NAME] [TrainConfig options ...]
 
 Train a policy with PPO and the curriculum in the loop. --preset sets the env count and network
 (default: the paper's 4096 envs and 512-256-128; cpu: 1024 envs and 256-128-64); --resume RUN continues
-the run folder RUN from its last checkpoint (up to --iterations). Every other option is a TrainConfig
-field: see `hacl train --help-config`."""
+the run folder RUN from its last checkpoint (up to --iterations). --curriculum NAME picks the sampler
+(default hacl) and --curriculum.OPTION VALUE sets its options (`hacl train --curriculum NAME
+--help-config` lists them). Every other option is a TrainConfig field: see `hacl train --help-config`."""
+
+
+def _curriculum_last(args: list[str]) -> list[str]:
+    """``--curriculum NAME`` and the ``--curriculum.*`` options, as tyro's subcommand ``curriculum:NAME`` placed
+    after every other option and followed by the sampler's own (so that their order on the line is free)."""
+    from hacl.curricula import CURRICULA
+    from hacl.training.config import TRAINING_CURRICULA
+
+    named = _pop_option(args, "--curriculum")
+    name = named or "hacl"
+    if name not in TRAINING_CURRICULA:
+        known = ", ".join(n for n in sorted(CURRICULA) if n in TRAINING_CURRICULA)
+        raise HaclError(f"unknown curriculum '{name}' (known: {known})")
+    groups: list[list[str]] = []
+    for arg in args:
+        if arg.startswith("--") or not groups:
+            groups.append([arg])
+        else:
+            groups[-1].append(arg)
+    own = [g for g in groups if g[0].startswith("--curriculum.") or (g[0] == "--help" and named)]
+    rest = [g for g in groups if g not in own]
+    flat = [a for g in rest for a in g] + [f"curriculum:{name.replace('_', '-')}"]
+    return flat + [a for g in own for a in g]
+
+
+def _parse(config_class: type, args: list[str], default: object, prog: str) -> object:
+    """tyro's parse, its error box turned into one line (exit 2 through HaclError); help prints as usual."""
+    import contextlib
+    import io
+
+    captured = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(captured):
+            return tyro.cli(config_class, args=args, default=default, prog=prog)
+    except SystemExit as exit_:
+        if exit_.code in (0, None):
+            raise
+        text = captured.getvalue().splitlines()
+        title = next((line.strip(" ╭╮─") for line in text if "╭─" in line), "invalid arguments")
+        first_section = []
+        for line in text[1:]:
+            if not line.startswith("│") or "──" in line:
+                break  # the box's first section ends at a rule (help text and hints follow it)
+            first_section.append(re.sub(r"\s*\(applied to .*\)$", "", line.strip(" │")))
+        message = " ".join(part for part in first_section if part and not part.startswith(("Arguments are", "matter")))
+        raise HaclError(f"{title}: {message}" if message else title) from None
 
 
 def _pop_option(args: list[str], flag: str) -> str | None:
@@ -121,6 +169,7 @@ def train(args: list[str]) -> None:
         print(TRAIN_HELP)
         return
     args = ["--help" if a == "--help-config" else a for a in args]
+    args = [part for a in args for part in (a.split("=", 1) if a.startswith("--") and "=" in a else [a])]
     preset = _pop_option(args, "--preset") or "default"
     resume = _pop_option(args, "--resume")
     if resume is not None:
@@ -129,7 +178,7 @@ def train(args: list[str]) -> None:
             raise HaclError(f"--resume continues a run with its own config; only --iterations may be given, not {args}")
         config = None
     else:
-        config = tyro.cli(TrainConfig, args=args, default=apply_preset(TrainConfig(), preset), prog="hacl train")
+        config = _parse(TrainConfig, _curriculum_last(args), apply_preset(TrainConfig(), preset), "hacl train")
     bars: list[tqdm] = []
 
     def progress(iteration: int, metrics: dict[str, float]) -> None:

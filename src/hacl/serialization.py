@@ -8,9 +8,15 @@ from typing import Any
 
 
 def plain(value: Any) -> Any:
-    """A frozen-dataclass config (or anything inside one) as YAML/JSON-safe plain data."""
+    """A frozen-dataclass config (or anything inside one) as YAML/JSON-safe plain data.
+
+    A curriculum's config (a class tagged with ``sampler_name``) keeps its sampler's name as the key
+    ``name``, so that a union of them reads back as the right type.
+    """
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        value = dataclasses.asdict(value)
+        data = {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        tag = getattr(type(value), "sampler_name", None)
+        return {"name": tag, **data} if tag else data
     if isinstance(value, dict):
         return {k: plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple):

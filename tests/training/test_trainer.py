@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+from hacl.curricula.hacl import HACLConfig
 from hacl.envs import EnvConfig
 from hacl.errors import HaclError
 from hacl.training.config import PolicyConfig, TrainConfig
@@ -103,10 +104,10 @@ def test_a_nan_in_one_env_does_not_reach_the_optimiser():
 def test_bad_training_config_is_one_clear_error():
     with pytest.raises(HaclError, match="num_envs must be >= 1"):
         EnvConfig(num_envs=-4)
-    with pytest.raises(HaclError, match="unknown curriculum 'hcal'"):
-        Trainer(dataclasses.replace(SMALL, curriculum="hcal"))
+    with pytest.raises(HaclError, match="str is not the config of a registered curriculum"):
+        dataclasses.replace(SMALL, curriculum="hcal")
     with pytest.raises(HaclError, match="unknown predictor"):
-        Trainer(dataclasses.replace(SMALL, predictor="transformer"))
+        dataclasses.replace(SMALL, curriculum=HACLConfig(predictor="transformer"))
     with pytest.raises(HaclError, match="iterations"):
         TrainConfig(iterations=0)
     if not torch.cuda.is_available():
@@ -156,7 +157,8 @@ def test_sigkill_then_resume_equals_an_uninterrupted_run(tmp_path):
         torch.testing.assert_close(b["ppo"]["actor_state_dict"][key], value, rtol=0, atol=0)
     for key, value in a["student"]["adaptation"].items():
         torch.testing.assert_close(b["student"]["adaptation"][key], value, rtol=0, atol=0)
-    torch.testing.assert_close(b["curriculum"]["sampler"]["weights"], a["curriculum"]["sampler"]["weights"])
+    weights = a["curriculum"]["sampler"]["ha_greedy"]["weights"]
+    torch.testing.assert_close(b["curriculum"]["sampler"]["ha_greedy"]["weights"], weights)
 
 
 def test_cli_bad_input_is_one_line_and_writes_nothing(tmp_path):

@@ -192,13 +192,34 @@ CURRICULA: dict[str, type[Curriculum]] = {}
 
 
 def register(cls: type[Curriculum]) -> type[Curriculum]:
-    """Class decorator: make a sampler available to :func:`make_curriculum` under ``cls.name``."""
+    """Class decorator: make a sampler available to :func:`make_curriculum` under ``cls.name``.
+
+    Its config class is tagged with the same name (``sampler_name``), so that a config alone says which
+    sampler it configures: in a TrainConfig, a YAML run folder and a checkpoint.
+    """
     CURRICULA[cls.name] = cls
+    cls.config_class.sampler_name = cls.name
     return cls
 
 
+def sampler_name(config: Any) -> str:
+    """The registered name of the sampler a config instance belongs to."""
+    name = getattr(type(config), "sampler_name", None)
+    if name not in CURRICULA or CURRICULA[name].config_class is not type(config):
+        raise HaclError(f"{type(config).__name__} is not the config of a registered curriculum")
+    return name
+
+
+def curriculum_label(config: Any) -> str:
+    """A short name for tables and run folders: the sampler, and its predictor where it has one."""
+    predictor = getattr(config, "predictor", None)
+    return sampler_name(config) + (f"-{predictor}" if predictor else "")
+
+
 def build_config(config_class: type, overrides: dict[str, Any], where: str) -> Any:
-    """A frozen config dataclass from keyword overrides; nested dataclass fields accept dicts."""
+    """A frozen config dataclass from plain data; nested dataclass fields accept dicts, and a field typed as a
+    union of curriculum configs accepts a dict with the sampler's ``name`` (as :func:`hacl.serialization.plain`
+    writes it). A wrong name, key or type is one :class:`HaclError` naming the field."""
     fields = {f.name: f for f in dataclasses.fields(config_class)}
     hints = typing.get_type_hints(config_class)
     values = {}
@@ -206,10 +227,25 @@ def build_config(config_class: type, overrides: dict[str, Any], where: str) -> A
         if key not in fields:
             raise HaclError(f"{where} has no option '{key}' (options: {', '.join(fields)})")
         kind = hints[key]
-        if isinstance(value, dict) and dataclasses.is_dataclass(kind):
+        if isinstance(value, dict) and "name" in value and _is_config_union(kind):
+            value = dict(value)
+            name = value.pop("name")
+            if name not in CURRICULA:
+                raise HaclError(f"{where}.{key}: unknown curriculum '{name}' (known: {', '.join(sorted(CURRICULA))})")
+            value = build_config(CURRICULA[name].config_class, value, f"{where}.{key}")
+        elif isinstance(value, dict) and dataclasses.is_dataclass(kind):
             value = build_config(kind, value, f"{where}.{key}")
         values[key] = value
-    return config_class(**values)
+    try:
+        return config_class(**values)
+    except TypeError as err:
+        raise HaclError(f"{where}: {err}") from None
+
+
+def _is_config_union(kind: Any) -> bool:
+    args = typing.get_args(kind)
+    members = [typing.get_args(a)[0] if typing.get_origin(a) is typing.Annotated else a for a in args]
+    return bool(members) and all(hasattr(m, "sampler_name") for m in members)
 
 
 def make_curriculum(
@@ -232,8 +268,22 @@ def make_curriculum(
     return cls(grid, config, seed)
 
 
+def curriculum_config(name: str, **options: Any) -> Any:
+    """The typed config of sampler ``name`` with ``options`` set: ``curriculum_config("hacl", predictor="mlp")``."""
+    if name not in CURRICULA:
+        raise HaclError(f"unknown curriculum '{name}' (known: {', '.join(sorted(CURRICULA))})")
+    return build_config(CURRICULA[name].config_class, options, f"curriculum '{name}'")
+
+
+def curriculum_from_config(config: Any, grid: GridConfig | CommandGrid | None = None, seed: int = 0) -> Curriculum:
+    """The sampler a typed config (e.g. ``HACLConfig(predictor="mlp")``) belongs to, built from it."""
+    return make_curriculum(sampler_name(config), grid=grid, seed=seed, config=config)
+
+
 def parse_sampler(spec: str) -> tuple[str, dict[str, Any]]:
-    """``"hacl:predictor=lstm,kappa=0.1"`` -> ``("hacl", {"predictor": "lstm", "kappa": 0.1})``."""
+    """A sampler variant written on a command line for the test bed and benchmarks, e.g.
+    ``"hacl:predictor=lstm,kappa=0.1"`` -> ``("hacl", {"predictor": "lstm", "kappa": 0.1})``; values are
+    YAML scalars, checked by the sampler's config when it is built."""
     name, _, options = spec.partition(":")
     if name not in CURRICULA:
         raise HaclError(f"unknown curriculum '{name}' (known: {', '.join(sorted(CURRICULA))})")
@@ -242,5 +292,8 @@ def parse_sampler(spec: str) -> tuple[str, dict[str, Any]]:
         key, sep, value = item.partition("=")
         if not sep:
             raise HaclError(f"sampler option '{item}' in '{spec}' needs the form key=value")
-        overrides[key.strip()] = yaml.safe_load(value)
+        try:
+            overrides[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise HaclError(f"sampler option '{item}' in '{spec}': '{value}' is not a plain value") from None
     return name, overrides

@@ -18,6 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from hacl.curricula.base import curriculum_label
+
 LEARNING_KEYS = ("episode/r_lin", "episode/r_ang")
 EXPANSION_KEYS = ("curriculum/vx_max", "curriculum/vy_max", "curriculum/wz_max")
 
@@ -193,8 +195,7 @@ def write_report(run_dir: Path, config: Any, history: list[dict[str, float]]) ->
     lines = [
         f"# Training run `{run_dir.name}`",
         "",
-        f"{config.env.robot}, curriculum `{config.curriculum}`"
-        + (f" ({config.predictor})" if config.curriculum == "hacl" else "")
+        f"{config.env.robot}, curriculum `{curriculum_label(config.curriculum)}`"
         + f", {config.env.num_envs} envs, seed {config.seed}, {int(last['iteration'])} iterations.",
         "",
         "| metric | last iteration |",

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from hacl.curricula.base import Curriculum
+from hacl.curricula.base import Curriculum, curriculum_label
 from hacl.evaluation import metrics, plots
 from hacl.evaluation.evaluate import METRICS, TRANSFER_CONDITIONS, EvalConfig, evaluate_policy, summarize, write_json
 from hacl.evaluation.statistics import mean_ci
@@ -59,7 +59,7 @@ def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> 
         "checkpoint": str(checkpoint),
         "iteration": policies.iteration,
         "robot": env_config.robot,
-        "curriculum": policies.config.curriculum,
+        "curriculum": curriculum_label(policies.config.curriculum),
         "seed": policies.config.seed,
         "eval_config": plain(config),
         "stability_weights": metrics.weights_table(),

@@ -8,15 +8,17 @@ the same run share it: table3's GRU runs are table2's HACL runs, fig3 reuses bot
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from hacl.curricula.base import curriculum_config, curriculum_label
 from hacl.curricula.grid import GridConfig
+from hacl.curricula.hacl import HACLConfig
 from hacl.envs.config import EnvConfig
 from hacl.envs.terrains import TERRAINS, TerrainConfig
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.experiments.sweep import Trial
-from hacl.training.config import PolicyConfig, StudentConfig, TrainConfig
+from hacl.training.config import CurriculumConfig, PolicyConfig, StudentConfig, TrainConfig
 
 
 @dataclass(frozen=True)
@@ -96,8 +98,7 @@ PAPER_TABLE3 = {
 class TrialSpec:
     """What distinguishes one run of an experiment from another."""
 
-    curriculum: str = "hacl"
-    predictor: str = "gru"
+    curriculum: CurriculumConfig = field(default_factory=HACLConfig)
     robot: str = "go1"
     bins: tuple[int, int, int] = (20, 10, 20)
     terrains: tuple[str, ...] = ("flat",)
@@ -106,7 +107,7 @@ class TrialSpec:
 
     @property
     def name(self) -> str:
-        parts = [self.robot, self.curriculum + (f"-{self.predictor}" if self.curriculum == "hacl" else "")]
+        parts = [self.robot, curriculum_label(self.curriculum)]
         if self.bins != (20, 10, 20):
             parts.append("bins" + "x".join(map(str, self.bins)))
         if self.terrains != ("flat",):
@@ -121,11 +122,11 @@ def _seeded(scale: str, **kwargs) -> tuple[TrialSpec, ...]:
 def _specs(name: str, scale: str) -> tuple[TrialSpec, ...]:
     if name == "table2":
         curricula = CPU_TABLE2_CURRICULA if scale == "cpu" else TABLE2_CURRICULA
-        return tuple(s for c in curricula for s in _seeded(scale, curriculum=c))
+        return tuple(s for c in curricula for s in _seeded(scale, curriculum=curriculum_config(c)))
     if name == "table3":
-        return tuple(s for p in PREDICTORS for s in _seeded(scale, predictor=p))
+        return tuple(s for p in PREDICTORS for s in _seeded(scale, curriculum=HACLConfig(predictor=p)))
     if name == "fig3":
-        return tuple(s for c in ("hacl", "grid_adaptive") for s in _seeded(scale, curriculum=c))
+        return tuple(s for c in ("hacl", "grid_adaptive") for s in _seeded(scale, curriculum=curriculum_config(c)))
     if name == "fig4":
         return tuple(s for bins in BIN_COUNTS.values() for s in _seeded(scale, bins=bins))
     if name == "terrain":
@@ -155,7 +156,6 @@ def trials(name: str, scale: str, out: Path, threads: int = 1, device: str = "cp
         train = TrainConfig(
             env=env,
             curriculum=spec.curriculum,
-            predictor=spec.predictor,
             grid=GridConfig(bins=spec.bins),
             policy=PolicyConfig(hidden_dims=config.hidden_dims),
             student=StudentConfig(hidden_dims=config.student_hidden_dims),

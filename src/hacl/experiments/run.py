@@ -24,6 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from hacl.curricula.base import sampler_name
 from hacl.errors import HaclError
 from hacl.evaluation.plots import series
 from hacl.evaluation.report import top_speed
@@ -131,8 +132,8 @@ def trial_row(name: str, scale: str, trial: Trial, history: list[dict[str, float
     at_top = _command_row(flat, vx=vx_top)
     row: dict[str, Any] = {
         "run": trial.name,
-        "curriculum": spec.curriculum,
-        "predictor": spec.predictor if spec.curriculum == "hacl" else "",
+        "curriculum": sampler_name(spec.curriculum),
+        "predictor": getattr(spec.curriculum, "predictor", ""),
         "robot": spec.robot,
         "bins": int(np.prod(spec.bins)),
         "seed": spec.seed,

@@ -5,11 +5,15 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal, Union
 
 import torch
+import tyro
 
+from hacl.curricula import CURRICULA
+from hacl.curricula.base import sampler_name
 from hacl.curricula.grid import GridConfig
+from hacl.curricula.hacl import HACLConfig
 from hacl.envs.config import EnvConfig
 from hacl.errors import HaclError
 
@@ -56,17 +60,21 @@ class StudentConfig:
     num_mini_batches: int = 4
 
 
+TRAINING_CURRICULA = tuple(name for name in CURRICULA if name != "fixed_command")
+"""Every sampler a run can train with (fixed_command holds constant commands: evaluation, play, tests)."""
+CurriculumConfig = Union[  # noqa: UP007  (built from the registry, so that a new sampler needs no edit here)
+    tuple(Annotated[CURRICULA[name].config_class, tyro.conf.subcommand(name)] for name in TRAINING_CURRICULA)
+]
+"""The typed config of any training curriculum: on the command line `--curriculum NAME --curriculum.OPTION V`."""
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """One training run: env, curriculum, PPO, policy, and where it writes."""
 
     env: EnvConfig = field(default_factory=EnvConfig)
-    curriculum: str = "hacl"
-    """A registered curriculum (hacl, grid_adaptive, fixed_schedule, uniform, ucb, thompson, alp_gmm, ...)."""
-    predictor: str = "gru"
-    """HACL's predictor (rnn, lstm, gru, mlp, cnn); ignored by the other curricula."""
-    curriculum_options: tuple[str, ...] = ()
-    """Further curriculum options as key=value (e.g. weight_rule=centered)."""
+    curriculum: CurriculumConfig = field(default_factory=HACLConfig)
+    """The sampler and its options (HACL with a GRU predictor by default); see docs/curricula.md."""
     grid: GridConfig = field(default_factory=GridConfig)
     """The command box and its bins (paper: +-7 m/s, +-1 m/s, +-4 rad/s in 20 x 10 x 20 cells)."""
     ppo: PPOConfig = field(default_factory=PPOConfig)
@@ -85,6 +93,8 @@ class TrainConfig:
     """Folder name under log_dir; default: <robot>_<curriculum>_seed<seed>."""
 
     def __post_init__(self) -> None:
+        if sampler_name(self.curriculum) not in TRAINING_CURRICULA:
+            raise HaclError(f"curriculum '{sampler_name(self.curriculum)}' cannot train a policy")
         if self.iterations < 1 or self.save_interval < 1:
             raise HaclError("iterations and save_interval must be >= 1")
         if self.max_minutes is not None and self.max_minutes <= 0:
@@ -106,7 +116,7 @@ class TrainConfig:
 
     @property
     def run_dir(self) -> Path:
-        name = self.run_name or f"{self.env.robot}_{self.curriculum}_seed{self.seed}"
+        name = self.run_name or f"{self.env.robot}_{sampler_name(self.curriculum)}_seed{self.seed}"
         return Path(self.log_dir) / name
 
 

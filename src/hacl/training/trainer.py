@@ -26,8 +26,7 @@ import yaml
 from rsl_rl.algorithms import PPO
 from torch.utils.tensorboard import SummaryWriter
 
-from hacl.curricula import make_curriculum
-from hacl.curricula.base import build_config, parse_sampler
+from hacl.curricula.base import build_config, curriculum_from_config
 from hacl.envs.observations import POLICY_DIM
 from hacl.envs.vec_env import HaclVecEnv
 from hacl.errors import HaclError
@@ -70,10 +69,7 @@ def rsl_rl_config(config: TrainConfig) -> dict[str, Any]:
 
 def curriculum_for(config: TrainConfig):
     """The run's curriculum, as configured (fresh state)."""
-    name, options = parse_sampler(f"{config.curriculum}:{','.join(config.curriculum_options)}")
-    if name == "hacl":
-        options.setdefault("predictor", config.predictor)
-    return make_curriculum(name, grid=config.grid, seed=config.seed, **options)
+    return curriculum_from_config(config.curriculum, grid=config.grid, seed=config.seed)
 
 
 class Trainer:
