@@ -31,14 +31,20 @@ def test_cost_of_transport_and_stability_equal_a_hand_computation():
 
     penalties = {"orientation": rng.random((steps, envs)), "collision": rng.integers(0, 3, (steps, envs)) * 1.0}
     weights = metrics.StabilityWeights()
-    score = metrics.stability_score(penalties, mask, weights)
+    alive = np.cumprod(rng.random((steps, envs)) > 0.15, axis=0).astype(bool)  # up until a failure
+    window = np.zeros((steps, envs), dtype=bool)
+    window[2:] = True  # scored from step 2 on
+    score = metrics.stability_score(penalties, alive, window, weights)
     for e in range(envs):
-        picked = [t for t in range(steps) if mask[t, e]]
-        total = sum(
-            weights.orientation * penalties["orientation"][t, e] + weights.collision * penalties["collision"][t, e]
-            for t in picked
-        )
-        np.testing.assert_allclose(score[e], -total / len(picked), rtol=1e-12)
+        total = 0.0
+        for t in range(2, steps):
+            if alive[t, e]:
+                total += np.exp(
+                    -weights.orientation * penalties["orientation"][t, e]
+                    - weights.collision * penalties["collision"][t, e]
+                )
+        np.testing.assert_allclose(score[e], total / (steps - 2), rtol=1e-12)
+    assert np.all((score >= 0) & (score <= 1))
 
 
 def test_wilson_interval():
@@ -65,7 +71,9 @@ def test_a_scripted_fall_is_a_failure_and_a_random_policy_is_less_stable():
 
     fallen, _ = evaluate_policy(fold, NOMINAL, EVAL)
     assert fallen["success"].mean() == 0.0
+    assert np.all(fallen["stability"] < 0.05)  # a fall costs the rest of the episode (scored, not dropped)
     standing, _ = evaluate_policy(_zeros, NOMINAL, EVAL)
     rng = np.random.default_rng(0)
     flailing, _ = evaluate_policy(lambda obs: rng.normal(0, 1.0, (len(obs["policy"]), 12)), NOMINAL, EVAL)
-    assert np.nanmean(flailing["stability"]) < np.nanmean(standing["stability"])
+    assert np.mean(flailing["stability"]) < np.mean(standing["stability"])
+    assert np.all(standing["stability"] > 0.9)

@@ -3,8 +3,9 @@
 Each evaluation builds a fresh env (the run's robot and DR, no pushes, no staggered starts, no
 curriculum) in which env ``i`` holds command ``i mod len(commands)`` for ``duration_s``; the policy acts
 deterministically. An episode succeeds if it never falls, tips over or touches the ground with trunk
-or thighs. Velocities, CoT, S and drift are taken over its steady part (from ``steady_from_s`` until
-the end, or until it failed).
+or thighs. Velocities, CoT and drift are taken over its steady part (from ``steady_from_s`` until the
+end, or until it failed); S over the whole window from ``steady_from_s``, a failed episode scoring 0 from
+its failure on.
 """
 
 from __future__ import annotations
@@ -183,7 +184,8 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
 def episode_metrics(traj: Trajectory, steady_from_s: float) -> dict[str, np.ndarray]:
     """Per-episode metrics (one value per env) over the steady part of each episode."""
     steps = traj.alive.shape[0]
-    steady = (np.arange(steps) * traj.dt >= steady_from_s)[:, None] & traj.alive
+    window = np.broadcast_to((np.arange(steps) * traj.dt >= steady_from_s)[:, None], traj.alive.shape)
+    steady = window & traj.alive
     world = traj.world_vel_xy
     distance = np.sum(np.where(steady, np.linalg.norm(world, axis=-1), 0.0), axis=0) * traj.dt
     displacement = np.sum(np.where(steady[..., None], world, 0.0), axis=0) * traj.dt
@@ -198,7 +200,7 @@ def episode_metrics(traj: Trajectory, steady_from_s: float) -> dict[str, np.ndar
         "vy_achieved": metrics.masked_mean(traj.lin_vel[..., 1], steady),
         "wz_achieved": metrics.masked_mean(traj.ang_vel[..., 2], steady),
         "cost_of_transport": metrics.cost_of_transport(traj.power, traj.dt, traj.mass, distance, steady),
-        "stability": metrics.stability_score(traj.penalties, steady),
+        "stability": metrics.stability_score(traj.penalties, traj.alive, window),
         "lateral_drift_m": np.where(steady.any(axis=0), np.abs(lateral), np.nan),
         "distance_m": distance,
     }

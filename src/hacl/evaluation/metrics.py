@@ -7,9 +7,12 @@ an episode, before any failure).
   *positive* mechanical power (negative joint work is not recovered by the Go1's motors), joint torques
   and velocities sampled at the control rate, ``m`` the robot's total mass including any added payload
   and ``distance`` the horizontal path length of the trunk.
-- Stability score (eq. 17): ``S = (1/N) sum_i sum_k W_k r_k(i)`` with ``r_k = -p_k`` the stability
-  penalties below and the fixed weights of :class:`StabilityWeights`. Every ``p_k >= 0``, so ``S <= 0``
-  and a higher (closer to zero) ``S`` is more stable.
+- Stability score (eq. 17), higher is better and bounded in [0, 1]: ``S = (1/N) sum_i s(i)`` over *every*
+  step ``i`` of the scored window, with ``s(i) = exp(-sum_k W_k p_k(i))`` while the robot is up and
+  ``s(i) = 0`` from the step it failed on, so a fall costs the rest of the episode. ``p_k >= 0`` are the
+  stability penalties below (the terms eq. 17 lists) with the fixed weights of :class:`StabilityWeights`:
+  ``S = 1`` is an episode that stayed up, level and calm throughout, ``S = 0`` one that fell at once.
+  The paper's S is another scale (HACL ~2000); only its direction is shared.
 """
 
 from __future__ import annotations
@@ -94,13 +97,20 @@ def stability_penalties(
 
 
 def stability_score(
-    penalties: dict[str, np.ndarray], mask: np.ndarray, weights: StabilityWeights = StabilityWeights()
+    penalties: dict[str, np.ndarray],
+    alive: np.ndarray,
+    window: np.ndarray,
+    weights: StabilityWeights = StabilityWeights(),
 ) -> np.ndarray:
-    """Per env: ``-(1/N) sum_i sum_k W_k p_k(i)`` over its N masked steps (NaN where N = 0)."""
+    """Per env: ``(1/N) sum_i alive(i) exp(-sum_k W_k p_k(i))`` over the N steps of ``window`` (NaN if N = 0).
+
+    ``alive`` and ``window`` are (steps, envs) masks: the episode has not failed yet; the step is scored.
+    """
     weighted = sum(getattr(weights, name) * value for name, value in penalties.items())
-    count = mask.sum(axis=0)
+    per_step = np.where(alive, np.exp(-weighted), 0.0)
+    count = window.sum(axis=0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(count > 0, -np.sum(np.where(mask, weighted, 0.0), axis=0) / count, np.nan)
+        return np.where(count > 0, np.sum(np.where(window, per_step, 0.0), axis=0) / count, np.nan)
 
 
 def masked_mean(values: np.ndarray, mask: np.ndarray) -> np.ndarray:

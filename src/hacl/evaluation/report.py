@@ -21,7 +21,10 @@ COT_NOTE = (
     "CoT (eq. 16) uses the positive mechanical power sum_j max(tau_j qdot_j, 0) at the 50 Hz control rate, "
     "the robot's total mass including payload, and the trunk's horizontal path length (NaN under 0.1 m)."
 )
-S_NOTE = "S (eq. 17) = -(1/N) sum_i sum_k W_k p_k(i) over the steady steps: 0 is best; the W_k are listed."
+S_NOTE = (
+    "S (eq. 17) = (1/N) sum_i exp(-sum_k W_k p_k(i)) over every step from steady_from_s, 0 from a failure on: "
+    "in [0, 1], higher is better (the paper's S is another scale); the W_k are listed."
+)
 
 
 def top_speed(rows: list[dict[str, float]], min_success: float = 0.5) -> dict[str, float]:
