@@ -21,7 +21,8 @@ import numpy as np
 
 from hacl.curricula import make_curriculum
 from hacl.envs.config import EnvConfig, SolverConfig
-from hacl.envs.locomotion import LocomotionEnv, build_model
+from hacl.envs.locomotion import LocomotionEnv
+from hacl.envs.model import build_model
 
 
 def raw_steps_per_second(config: EnvConfig, steps: int) -> float:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from hacl.envs.config import EnvConfig
-from hacl.envs.locomotion import build_model
+from hacl.envs.model import build_model
 from hacl.errors import HaclError
 from hacl.robots import JOINTS_PER_LEG, LEGS, ROBOTS, get_robot
 from hacl.robots.build import robot_spec
@@ -82,7 +82,7 @@ def test_a_users_mjcf_runs_in_the_env(tmp_path):
 
 
 def test_a_foreign_mjcf_with_other_joints_is_one_clear_error(tmp_path):
-    from hacl.envs.locomotion import build_model
+    from hacl.envs.model import build_model
 
     path = tmp_path / "arm.xml"
     path.write_text(

@@ -28,46 +28,15 @@ from hacl.envs import observations as obs_terms
 from hacl.envs import rewards as reward_terms
 from hacl.envs.config import EnvConfig
 from hacl.envs.episodes import curriculum_signal, episode_log
+from hacl.envs.model import build_model
 from hacl.envs.randomization import PRIVILEGED_PARAMETERS, sample_parameters
-from hacl.envs.terrains import HEIGHTFIELDS, PARKED_DEPTH, add_terrains, terrain_height
+from hacl.envs.terrains import HEIGHTFIELDS, PARKED_DEPTH, terrain_height
 from hacl.errors import HaclError
-from hacl.robots import LEGS, RobotSpec, get_robot
-from hacl.robots.build import add_robot, load_robot_xml
+from hacl.robots import LEGS
 
 BLOWUP_VELOCITY = 1e3  # |qvel| beyond this counts as a blown-up simulation
 NOMINAL_FOOT_DAMPRATIO = 1.0
 SOLREF_TIMECONST = 0.02
-
-
-def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str, str]]:
-    """The env's model: robot, terrains and solver options."""
-    robot = get_robot(config.robot)
-    if config.robot_xml is not None:
-        spec = load_robot_xml(config.robot_xml, robot)
-    else:
-        spec = mujoco.MjSpec()
-        add_robot(spec, robot)
-    spec.modelname = f"hacl_{robot.name}"
-    terrains = add_terrains(spec, config.terrain)
-    solver = config.solver
-    spec.option.timestep = config.sim_dt
-    spec.option.cone = {
-        "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL,
-        "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC,
-    }[solver.cone]
-    spec.option.integrator = {
-        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-        "euler": mujoco.mjtIntegrator.mjINT_EULER,
-    }[solver.integrator]
-    spec.option.iterations = solver.iterations
-    spec.option.ls_iterations = solver.ls_iterations
-    if not solver.joint_frictionloss:
-        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
-    try:
-        model = spec.compile()
-    except ValueError as err:
-        raise HaclError(f"the {robot.name} model does not compile: {str(err).splitlines()[0]}") from None
-    return model, robot, terrains
 
 
 @dataclass
@@ -120,19 +89,17 @@ class LocomotionEnv:
         self.body_ipos = self.batch.expand("body_ipos")
         self.gainprm = self.batch.expand("actuator_gainprm")
         self.biasprm = self.batch.expand("actuator_biasprm")
-        geom_pos = self.batch.expand("geom_pos")
 
         # Terrain of each env: its terrain geom at the origin, every other terrain parked below.
         kinds = config.terrain.kinds
-        self.env_terrain = np.array([kinds[i % len(kinds)] for i in range(n)])
-        self.terrain_friction = np.where(self.env_terrain == "tile", config.terrain.tile_friction, 1.0)
-        self.on_heightfield = np.isin(self.env_terrain, HEIGHTFIELDS)
-        for kind, name in terrain_geoms.items():
-            geom_pos[self.env_terrain != kind, model.geom(name).id, 2] = -PARKED_DEPTH
-        self.spawn_height = np.zeros(n)
-        for kind in dict.fromkeys(kinds):
-            near = np.stack(np.meshgrid(np.linspace(-0.4, 0.4, 9), np.linspace(-0.4, 0.4, 9)), -1).reshape(-1, 2)
-            self.spawn_height[self.env_terrain == kind] = terrain_height(kind, near, config.terrain).max()
+        self.terrain_kinds = tuple(dict.fromkeys(kinds))
+        """The distinct terrains of the model, in order: a terrain curriculum's levels of rising difficulty."""
+        self._geom_pos = self.batch.expand("geom_pos")
+        self._terrain_geoms = np.array([model.geom(terrain_geoms[kind]).id for kind in self.terrain_kinds])
+        near = np.stack(np.meshgrid(np.linspace(-0.4, 0.4, 9), np.linspace(-0.4, 0.4, 9)), -1).reshape(-1, 2)
+        self._kind_spawn_height = np.array([terrain_height(k, near, config.terrain).max() for k in self.terrain_kinds])
+        self.terrain_level = np.array([self.terrain_kinds.index(kinds[i % len(kinds)]) for i in range(n)])
+        self._set_terrain(np.arange(n), self.terrain_level)
         self.batch.set_const()
 
         # Buffers.
@@ -152,6 +119,8 @@ class LocomotionEnv:
         self.episode_r_lin = np.zeros(n)
         self.episode_r_ang = np.zeros(n)
         self.episode_return = np.zeros(n)
+        self.episode_distance = np.zeros(n)
+        """Horizontal path length (m) walked this episode: what a terrain curriculum judges."""
         self.step_count = 0
         self.timings: dict[str, float] = defaultdict(float)
         """Seconds spent per part of ``step`` since construction (physics, rewards, reset, observe)."""
@@ -196,6 +165,31 @@ class LocomotionEnv:
         self.episode_r_lin[ids] = 0.0
         self.episode_r_ang[ids] = 0.0
         self.episode_return[ids] = 0.0
+        self.episode_distance[ids] = 0.0
+
+    def _set_terrain(self, ids: np.ndarray, levels: np.ndarray) -> None:
+        """Put these envs on these terrains (indices into ``terrain_kinds``): that geom at the origin, the
+        others parked below. Takes effect with the next ``set_const`` (every reset makes one)."""
+        self.terrain_level[ids] = levels
+        for level, geom in enumerate(self._terrain_geoms):
+            self._geom_pos[ids, geom, 2] = np.where(levels == level, 0.0, -PARKED_DEPTH)
+
+    @property
+    def env_terrain(self) -> np.ndarray:
+        """Each env's terrain kind."""
+        return np.asarray(self.terrain_kinds)[self.terrain_level]
+
+    @property
+    def spawn_height(self) -> np.ndarray:
+        return self._kind_spawn_height[self.terrain_level]
+
+    @property
+    def on_heightfield(self) -> np.ndarray:
+        return np.isin(self.env_terrain, HEIGHTFIELDS)
+
+    @property
+    def terrain_friction(self) -> np.ndarray:
+        return np.where(self.env_terrain == "tile", self.config.terrain.tile_friction, 1.0)
 
     def _apply_parameters(self, ids: np.ndarray) -> None:
         """Write the randomised parameters of these envs into their model fields."""
@@ -284,14 +278,17 @@ class LocomotionEnv:
         self.feet_air_time *= ~foot_contact
         rewards = np.zeros(n)
         log: dict[str, float] = {}
+        penalty = 1.0 if self.curriculum is None else self.curriculum.penalty_scale(self.step_count)
         for name, value in terms.items():
-            weighted = getattr(scales, name) * value * self.dt
+            scale = getattr(scales, name)
+            weighted = (scale * penalty if scale < 0 else scale) * value * self.dt
             rewards += weighted
             log[f"reward/{name}"] = float(weighted.mean())
         self.last_joint_vel = state.joint_vel.copy()
         self.episode_r_lin += r_lin
         self.episode_r_ang += r_ang
         self.episode_return += rewards
+        self.episode_distance += np.linalg.norm(self.qvel[:, :2], axis=1) * self.dt
 
         fell = np.any(body_contact > cfg.contact_force_threshold, axis=1)
         tipped = state.gravity[:, 2] > -np.cos(cfg.max_tilt)
@@ -310,6 +307,7 @@ class LocomotionEnv:
             "env/time_outs": float(time_outs.sum()),
             "env/nan_actions": float(bad_action.sum()),
             "env/blown_up": float(blown_up.sum()),
+            "env/terrain_level": float(self.terrain_level.mean()),
         }
         self.reset_envs(done_ids)
         if cfg.command_resample_s is not None:
@@ -345,6 +343,10 @@ class LocomotionEnv:
         if len(ids) == 0:
             return {}
         r_lin, r_ang = self._finish_segments(ids)
+        if self.curriculum is not None and len(self.terrain_kinds) > 1:
+            commanded = np.linalg.norm(self.commands[ids, :2], axis=1) * self.config.episode_length_s
+            walked, count = self.episode_distance[ids], len(self.terrain_kinds)
+            self._set_terrain(ids, self.curriculum.terrain_levels(self.terrain_level[ids], walked, commanded, count))
         steps = np.maximum(self.steps_run[ids], 1)
         return episode_log(
             self.commands[ids], self.commands[:, 0].max(), r_lin, r_ang, steps, self.episode_return[ids], self.dt
@@ -411,6 +413,8 @@ class LocomotionEnv:
         "episode_r_lin",
         "episode_r_ang",
         "episode_return",
+        "episode_distance",
+        "terrain_level",
         "history",
     )
     PHYSICS = ("qpos", "qvel", "ctrl", "qacc_warmstart", "time")
@@ -435,6 +439,7 @@ class LocomotionEnv:
             )
         for name, value in state["buffers"].items():
             setattr(self, name, value.numpy().copy())
+        self._set_terrain(np.arange(self.num_envs), self.terrain_level)
         self._apply_parameters(np.arange(self.num_envs))
         for name, value in state["physics"].items():
             self.batch.bind(name)[:] = value.numpy()

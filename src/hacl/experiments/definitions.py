@@ -65,16 +65,31 @@ SCALES: dict[str, Scale] = {
     ),
 }
 
-TABLE2_CURRICULA = ("hacl", "grid_adaptive", "fixed_schedule", "uniform", "ucb", "thompson", "alp_gmm", "self_paced")
+TABLE2_CURRICULA = (
+    "hacl",
+    "grid_adaptive",
+    "rma",
+    "terrain_progression",
+    "fixed_schedule",
+    "uniform",
+    "ucb",
+    "thompson",
+    "alp_gmm",
+    "self_paced",
+)
 CPU_TABLE2_CURRICULA = ("hacl", "grid_adaptive", "fixed_schedule", "uniform", "ucb", "thompson")
-"""At cpu scale Table II runs the six the 2-hour budget holds; smoke and paper run all eight."""
+"""At cpu scale Table II runs the six the 2-hour budget holds; smoke and paper run all ten."""
+PROGRESSION_TERRAINS = ("flat", "rough", "stones", "slope15", "slope20")
+"""terrain_progression's levels, easiest first (its Table II row trains on them, and is evaluated on flat)."""
 PREDICTORS = ("rnn", "lstm", "gru", "cnn", "mlp")
 BIN_COUNTS = {250: (10, 5, 5), 1000: (10, 10, 10), 4000: (20, 10, 20), 6000: (20, 15, 20)}
 """Fig. 4's bin counts as (vx, vy, wz) cells; the paper gives only the totals (4000 = its 20 x 10 x 20)."""
 ROBOTS = ("go1", "go2", "mini_cheetah")
 
 PAPER_TABLE2 = {
-    "fixed_schedule": {"label": "RMA (fixed schedule)", "vx_at_7": 4.7, "S": 1200},
+    "rma": {"label": "RMA (penalty ramp)", "vx_at_7": 4.7, "S": 1200},
+    "terrain_progression": {"label": "Aractingi (terrain progression)", "vx_at_7": 5.5, "S": 1100},
+    "fixed_schedule": {"label": "fixed command schedule (legged_gym)", "vx_at_7": None, "S": None},
     "grid_adaptive": {"label": "RLvRL (grid adaptive)", "vx_at_7": 5.7, "S": 1400},
     "alp_gmm": {"label": "ALP-GMM", "vx_at_7": 3.5, "S": 750},
     "self_paced": {"label": "Self-paced", "vx_at_7": 2.6, "S": 700},
@@ -83,7 +98,8 @@ PAPER_TABLE2 = {
     "hacl": {"label": "HACL", "vx_at_7": 6.7, "S": 2000},
     "uniform": {"label": "uniform (no curriculum)", "vx_at_7": None, "S": None},
 }
-"""Paper Table II: simulated vx at a 7 m/s command and S (its S is positive, ~1000s: another scale than ours)."""
+"""Paper Table II: simulated vx at a 7 m/s command and S (its S is ~1000s, ours lies in [0, 1]: only the
+direction, higher is better, is shared). fixed_schedule and uniform are controls the paper does not report."""
 PAPER_TABLE3 = {
     "rnn": {"vx_at_6": 6.0, "vx_at_7": 6.62, "wz": 1.25, "CoT": 2.60, "S": 2000, "success": 0.9},
     "lstm": {"vx_at_6": 6.0, "vx_at_7": 6.58, "wz": 1.2, "CoT": 4.00, "S": 2100, "success": 0.9},
@@ -122,7 +138,15 @@ def _seeded(scale: str, **kwargs) -> tuple[TrialSpec, ...]:
 def _specs(name: str, scale: str) -> tuple[TrialSpec, ...]:
     if name == "table2":
         curricula = CPU_TABLE2_CURRICULA if scale == "cpu" else TABLE2_CURRICULA
-        return tuple(s for c in curricula for s in _seeded(scale, curriculum=curriculum_config(c)))
+        return tuple(
+            s
+            for c in curricula
+            for s in _seeded(
+                scale,
+                curriculum=curriculum_config(c),
+                terrains=PROGRESSION_TERRAINS if c == "terrain_progression" else ("flat",),
+            )
+        )
     if name == "table3":
         return tuple(s for p in PREDICTORS for s in _seeded(scale, curriculum=HACLConfig(predictor=p)))
     if name == "fig3":

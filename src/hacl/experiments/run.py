@@ -207,8 +207,9 @@ def table_markdown(
         f"Scale `{scale}`: {info.description} ({info.num_envs} envs, {'-'.join(map(str, info.hidden_dims))} MLPs, "
         f"{info.iterations} iterations, seeds {list(info.seeds)}). {trained} run(s) trained or finished by this "
         f"call in {wall / 60:.1f} min; the others were reused. Cells: mean ± 95 % CI over seeds (n). "
-        "Evaluation: the student policy, deterministic, at fixed commands (`hacl eval`). Our S is -(weighted "
-        "penalties), 0 best; the paper's S is a positive score of unstated scale, so only the ordering compares. "
+        "Evaluation: the student policy, deterministic, at fixed commands (`hacl eval`). Our S lies in [0, 1], "
+        "higher is better, a fall scoring 0 for the rest of the episode (docs/evaluation.md); the paper's S is "
+        "another scale (~1000s), so only the ordering compares. "
         "training (min): each run's training wall time, summed over resumes (it depends on what else shared the "
         "machine; evaluation not included).",
         "",

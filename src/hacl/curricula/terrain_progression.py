@@ -1,0 +1,68 @@
+"""``terrain_progression``: terrain levels of rising difficulty, the row of Aractingi et al. (Solo12) in Table II.
+
+As in legged_gym's terrain curriculum (Rudin et al. 2022), which Aractingi et al. and Hutter's group use:
+the env's terrains, in the order of ``EnvConfig.terrain.kinds``, are levels of rising difficulty (the
+``terrain_progression`` experiments use flat, rough, stones, slope15, slope20). When an episode ends, an
+env that walked farther than ``promote_distance_m`` moves up a level, and one that walked less than
+``demote_fraction`` of the distance its command asked for (``|v_cmd| x episode length``) moves down; an
+env that climbs past the last level is sent to a random level, so that the hardest terrain never
+empties the easy ones (legged_gym). Commands follow the fixed command-range schedule of
+:mod:`hacl.curricula.fixed_schedule`. Envs start spread over the levels round-robin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+
+from hacl.curricula.base import register
+from hacl.curricula.fixed_schedule import FixedSchedule, FixedScheduleConfig
+from hacl.errors import HaclError
+
+
+@dataclass(frozen=True)
+class TerrainProgressionConfig(FixedScheduleConfig):
+    promote_distance_m: float = 4.0
+    """Distance (m) an episode must cover to move up a level (legged_gym: half its 8 m terrain tile)."""
+    demote_fraction: float = 0.5
+    """Move down when the distance walked is below this share of the commanded distance (legged_gym: 0.5)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.promote_distance_m <= 0 or not 0.0 <= self.demote_fraction <= 1.0:
+            raise HaclError("terrain_progression: promote_distance_m must be > 0 and demote_fraction in [0, 1]")
+
+
+@register
+class TerrainProgression(FixedSchedule):
+    name = "terrain_progression"
+    config_class = TerrainProgressionConfig
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.moves = np.zeros(2)  # episodes that moved their env up, down (for the log)
+
+    def terrain_levels(
+        self, levels: np.ndarray, walked_m: np.ndarray, commanded_m: np.ndarray, num_levels: int
+    ) -> np.ndarray:
+        cfg = self.config
+        up = walked_m > cfg.promote_distance_m
+        down = (walked_m < cfg.demote_fraction * commanded_m) & ~up
+        new = np.maximum(levels + up.astype(np.int64) - down.astype(np.int64), 0)
+        past_top = new >= num_levels
+        new[past_top] = self.rng.integers(0, num_levels, int(past_top.sum()))
+        self.moves += (up.sum(), down.sum())
+        return new
+
+    def _state(self) -> dict[str, Any]:
+        return super()._state() | {"moves": torch.from_numpy(self.moves.copy())}
+
+    def _load_state(self, state: dict[str, Any]) -> None:
+        super()._load_state(state)
+        self.moves = state["moves"].numpy().copy()
+
+    def _stats(self) -> dict[str, float]:
+        return {"terrain_moves_up": float(self.moves[0]), "terrain_moves_down": float(self.moves[1])}

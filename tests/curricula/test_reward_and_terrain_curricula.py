@@ -1,0 +1,66 @@
+"""RMA's penalty ramp and the terrain progression: the two Table II baselines that are not command samplers."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hacl.curricula import make_curriculum
+from hacl.envs.config import EnvConfig
+from hacl.envs.locomotion import LocomotionEnv
+from hacl.envs.randomization import RandomizationConfig
+from hacl.envs.terrains import PARKED_DEPTH, TerrainConfig
+
+QUIET = EnvConfig(num_envs=2, randomization=RandomizationConfig(enabled=False), stagger_episodes=False)
+
+
+def test_rma_penalty_scale_rises_geometrically_from_k0():
+    c = make_curriculum("rma")
+    ks = [c.penalty_scale(24 * it) for it in (0, 1, 100, 1000, 5000)]
+    assert ks[0] == pytest.approx(0.03) and ks[1] == pytest.approx(0.03**0.997)
+    assert ks[2] == pytest.approx(0.03 ** (0.997**100)) and all(a < b for a, b in zip(ks, ks[1:], strict=False))
+    assert 0.8 < ks[3] < 0.9 and ks[4] == pytest.approx(1.0, abs=1e-3)
+    assert c.penalty_scale(23) == ks[0]  # constant within an iteration
+    assert make_curriculum("fixed_schedule").penalty_scale(0) == 1.0  # command curricula leave rewards alone
+
+
+def test_rma_scales_only_the_penalty_terms_of_the_env_reward():
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (2, 12))
+    logs = {}
+    for name in ("fixed_schedule", "rma"):
+        env = LocomotionEnv(QUIET, make_curriculum(name, seed=0))
+        logs[name] = env.step(actions).log
+    base, ramped = logs["fixed_schedule"], logs["rma"]
+    assert ramped["reward/tracking_lin_vel"] == pytest.approx(base["reward/tracking_lin_vel"])
+    assert base["reward/torques"] < 0
+    assert ramped["reward/torques"] == pytest.approx(0.03 * base["reward/torques"])
+    assert ramped["reward/orientation"] == pytest.approx(0.03 * base["reward/orientation"])
+
+
+def test_terrain_progression_moves_envs_up_down_and_wraps_past_the_top():
+    c = make_curriculum("terrain_progression", seed=0)
+    levels = np.array([0, 1, 2, 4, 4])
+    walked = np.array([5.0, 0.5, 2.0, 6.0, 2.0])
+    commanded = np.array([10.0, 10.0, 2.0, 10.0, 2.0])
+    new = c.terrain_levels(levels, walked, commanded, num_levels=5)
+    assert new[:3].tolist() == [1, 0, 2]  # up (walked > 4 m), down (< half the command), stays
+    assert 0 <= new[3] < 5 and new[4] == 4  # past the top: a random level; the top, walked enough: stays
+    assert c.stats()["terrain_moves_up"] == 2 and c.stats()["terrain_moves_down"] == 1
+
+
+def test_the_env_moves_an_env_that_walked_far_to_the_next_terrain():
+    config = dataclasses.replace(QUIET, terrain=TerrainConfig(kinds=("flat", "rough")), episode_length_s=0.1)
+    env = LocomotionEnv(config, make_curriculum("terrain_progression", seed=0))
+    assert env.terrain_level.tolist() == [0, 1] and env.terrain_kinds == ("flat", "rough")
+    rough_geom = env.model.geom("terrain_rough").id
+    assert env.batch.expand("geom_pos")[0, rough_geom, 2] == -PARKED_DEPTH
+    for _ in range(round(0.1 / env.dt) - 1):
+        env.step(np.zeros((2, 12)))
+    env.episode_distance[:] = [9.0, 0.0]  # env 0 walked far; env 1 stood still under its command
+    env.commands[1] = (1.0, 0.0, 0.0)
+    result = env.step(np.zeros((2, 12)))
+    assert result.time_outs.all()
+    assert env.terrain_level.tolist() == [1, 0] and env.env_terrain.tolist() == ["rough", "flat"]
+    assert env.batch.expand("geom_pos")[0, rough_geom, 2] == 0.0
+    assert result.log["env/terrain_level"] == 0.5
