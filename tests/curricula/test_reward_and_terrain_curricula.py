@@ -1,6 +1,7 @@
 """RMA's penalty ramp and the terrain progression: the two Table II baselines that are not command samplers."""
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pytest
@@ -18,7 +19,7 @@ def test_rma_penalty_scale_rises_geometrically_from_k0():
     c = make_curriculum("rma")
     ks = [c.penalty_scale(24 * it) for it in (0, 1, 100, 1000, 5000)]
     assert ks[0] == pytest.approx(0.03) and ks[1] == pytest.approx(0.03**0.997)
-    assert ks[2] == pytest.approx(0.03 ** (0.997**100)) and all(a < b for a, b in zip(ks, ks[1:], strict=False))
+    assert ks[2] == pytest.approx(0.03 ** (0.997**100)) and all(a < b for a, b in itertools.pairwise(ks))
     assert 0.8 < ks[3] < 0.9 and ks[4] == pytest.approx(1.0, abs=1e-3)
     assert c.penalty_scale(23) == ks[0]  # constant within an iteration
     assert make_curriculum("fixed_schedule").penalty_scale(0) == 1.0  # command curricula leave rewards alone

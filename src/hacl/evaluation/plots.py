@@ -188,6 +188,31 @@ def milestones(history: list[dict[str, float]]) -> list[tuple[str, int, float]]:
     return found
 
 
+DIAGNOSTICS = (
+    ("entropy_normalised", "entropy (norm.)"),
+    ("density_ratio", "max/min density"),
+    ("frontier_draw_share", "frontier draws"),
+    ("frontier_volume_share", "frontier volume"),
+    ("spearman_pi_utility", "Spearman(pi, u)"),
+    ("kl_compare_predictor", "KL to twin predictor"),
+)
+"""Whether the sampler is alive (Curriculum.stats): shown in the report at a few iterations."""
+
+
+def sampler_diagnostics(history: list[dict[str, float]], rows: int = 8) -> list[str]:
+    """A table of the sampler's diagnostics at ``rows`` evenly spaced iterations (and the last)."""
+    keys = [(k, label) for k, label in DIAGNOSTICS if f"curriculum/{k}" in history[-1]]
+    picks = sorted({round(i) for i in np.linspace(0, len(history) - 1, rows)})
+    lines = ["", "Sampler diagnostics (`Curriculum.stats`, docs/curricula.md):", ""]
+    lines += ["| iteration | vx_max | " + " | ".join(label for _, label in keys) + " |"]
+    lines += ["|" + " --- |" * (len(keys) + 2)]
+    for i in picks:
+        row = history[i]
+        cells = " | ".join(f"{row.get(f'curriculum/{k}', float('nan')):.3f}" for k, _ in keys)
+        lines.append(f"| {int(row['iteration'])} | {row['curriculum/vx_max']:.1f} | {cells} |")
+    return lines
+
+
 def write_report(run_dir: Path, config: Any, history: list[dict[str, float]]) -> None:
     """report.md and training.png in the run folder, from the run's own logged metrics."""
     plot_training(history, run_dir / "training.png")
@@ -214,6 +239,7 @@ def write_report(run_dir: Path, config: Any, history: list[dict[str, float]]) ->
     ):
         if key in last:
             lines.append(f"| {key} | {last[key]:.3f} |")
+    lines += sampler_diagnostics(history)
     marks = milestones(history)
     if marks:
         lines += ["", "| milestone | first iteration | training minutes |", "| --- | --- | --- |"]
