@@ -47,7 +47,7 @@ def test_unknown_curriculum_is_one_line_and_exit_2(tmp_path):
     assert result.returncode == 2
     assert result.stderr.strip() == (
         "hacl: error: unknown curriculum 'hcal' (known: alp_gmm, fixed_command, fixed_schedule, grid_adaptive, "
-        "hacl, self_paced, thompson, ucb, uniform)"
+        "hacl, rma, self_paced, terrain_progression, thompson, ucb, uniform)"
     )
     assert not (tmp_path / "x").exists()  # nothing written
 

@@ -17,6 +17,8 @@ def test_every_sampler_of_the_spec_is_registered():
         "thompson",
         "alp_gmm",
         "self_paced",
+        "rma",
+        "terrain_progression",
         "fixed_command",  # not a curriculum: one command for every env (evaluation, play, tests)
     }
 
