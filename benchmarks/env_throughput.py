@@ -23,15 +23,17 @@ from hacl.curricula import make_curriculum
 from hacl.envs.config import EnvConfig, SolverConfig
 from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.model import build_model
+from hacl.robots import NUM_JOINTS
 
 
 def raw_steps_per_second(config: EnvConfig, steps: int) -> float:
+    """Control steps/s of bare ``Batch.step(nstep=decimation)`` on the env's model, solver and env count."""
     model, robot, _ = build_model(config)
     batch = mujoco.batch.Batch(model, config.num_envs, nthread=config.solver.nthread, persistent=True)
     batch.reset(None, keyframe=0)
     ctrl = batch.bind("ctrl")
     rng = np.random.default_rng(0)
-    targets = robot.default_pose + robot.action_scale * rng.uniform(-1, 1, (steps + 5, config.num_envs, 12))
+    targets = robot.default_pose + robot.action_scale * rng.uniform(-1, 1, (steps + 5, config.num_envs, NUM_JOINTS))
     for k in range(5):
         ctrl[:] = targets[k]
         batch.step(nstep=config.decimation)
@@ -45,7 +47,7 @@ def raw_steps_per_second(config: EnvConfig, steps: int) -> float:
 def env_steps_per_second(config: EnvConfig, steps: int) -> tuple[float, dict[str, float]]:
     env = LocomotionEnv(config, make_curriculum("hacl", seed=0))
     rng = np.random.default_rng(0)
-    actions = rng.uniform(-1, 1, (steps + 5, config.num_envs, 12))
+    actions = rng.uniform(-1, 1, (steps + 5, config.num_envs, NUM_JOINTS))
     for k in range(5):
         env.step(actions[k])
     env.timings.clear()

@@ -4,7 +4,9 @@ Each preset runs warm-up iterations, then timed ones of the trainer's own loop (
 HACL with its GRU predictor), split into: physics (MuJoCo stepping), obs/reward (state, rewards,
 terminations, observations, resets), curriculum (sample + update + predictor training), policy
 inference (actor and critic forward, storage), PPO update (returns and the optimisation epochs), student
-(the adaptation module's pass over the rollout).
+(the adaptation module's pass over the rollout). Beside it, in the same run, raw ``mujoco.batch`` stepping
+of the same model, solver and env count (``env_throughput.raw_steps_per_second``); the ratio end-to-end
+env-steps/s / raw control steps/s is the share of MuJoCo's own speed that training keeps.
 
     python benchmarks/train_throughput.py            # the figures recorded in docs/results.md
     python benchmarks/train_throughput.py --quick    # 64 envs, a smoke run
@@ -18,6 +20,7 @@ import time
 
 import torch
 
+from env_throughput import raw_steps_per_second
 from hacl.training.config import TrainConfig, apply_preset
 from hacl.training.trainer import Trainer
 
@@ -67,18 +70,20 @@ def main() -> None:
     args = parser.parse_args()
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; Go1, flat, DR on, hacl (gru)")
     print(
-        "| preset | envs | MLP | env-steps/s | physics | obs/reward/reset | curriculum | policy inference | "
-        "PPO update | student | other |"
+        "| preset | envs | MLP | env-steps/s | raw control steps/s | ratio | physics | obs/reward/reset | "
+        "curriculum | policy inference | PPO update | student | other |"
     )
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| --- " * 13 + "|")
     for preset in ("default", "cpu"):
         config = apply_preset(TrainConfig(), preset)
         if args.quick:
             config = dataclasses.replace(config, env=dataclasses.replace(config.env, num_envs=64))
         speed, shares = measure(config, args.warmup, args.iterations)
+        raw = raw_steps_per_second(config.env, steps=5 if args.quick else 20)
         dims = "-".join(map(str, config.policy.hidden_dims))
         cells = " | ".join(f"{100 * shares[k]:.0f} %" for k in shares)
-        print(f"| {preset} | {config.env.num_envs} | {dims} | {speed:,.0f} | {cells} |", flush=True)
+        row = f"| {preset} | {config.env.num_envs} | {dims} | {speed:,.0f} | {raw:,.0f} | {speed / raw:.2f} | {cells} |"
+        print(row, flush=True)
 
 
 if __name__ == "__main__":

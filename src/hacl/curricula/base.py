@@ -65,6 +65,8 @@ class Curriculum(ABC):
         self.num_updates = 0
         self.num_episodes = 0
         self.num_dropped = 0
+        self.clock: tuple[int, int] | None = None
+        """(env control step, steps per full episode) of the last update, when the caller has a clock."""
 
     # ----------------------------------------------------------------- the three calls
     def sample(self, env_ids: EnvIds) -> tuple[np.ndarray, np.ndarray]:
@@ -74,8 +76,16 @@ class Curriculum(ABC):
             return np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=np.float32)
         return self._draw(n)
 
-    def update(self, bin_ids: Any, r_lin: Any, r_ang: Any) -> None:
-        """Feed the episode means of finished episodes, in time order. Non-finite rewards are dropped."""
+    def update(
+        self, bin_ids: Any, r_lin: Any, r_ang: Any, env_step: int | None = None, episode_steps: int | None = None
+    ) -> None:
+        """Feed the episode means of finished episodes, in time order. Non-finite rewards are dropped.
+
+        ``env_step`` (the env's control-step count when they ended) and ``episode_steps`` (its full episode
+        length) are the env's clock, kept in :attr:`clock` for samplers judged on it (legged_gym's schedule
+        judges once per episode length); a caller without a clock (the surrogate test bed) leaves them None.
+        """
+        self.clock = None if env_step is None or episode_steps is None else (int(env_step), int(episode_steps))
         bins = np.asarray(_numpy(bin_ids), dtype=np.int64).reshape(-1)
         lin = np.asarray(_numpy(r_lin), dtype=np.float64).reshape(-1)
         ang = np.asarray(_numpy(r_ang), dtype=np.float64).reshape(-1)
@@ -126,14 +136,14 @@ class Curriculum(ABC):
         ``entropy_normalised`` is ``H(p) / log(active cells)`` (1: uniform over the cells); ``density_ratio``
         the largest over the smallest draw density ``p / |cell ∩ box|`` over the cells that can be
         drawn (1: uniform in the box); ``frontier_draw_share`` the probability that a draw lands in a cell
-        on the box's edge (any axis), next to ``frontier_volume_share``, the share of the box's volume
-        those cells hold.
+        on the box's edge along an axis that can still grow (:meth:`CommandGrid.open_frontier`), next to
+        ``frontier_volume_share``, the share of the box's volume those cells hold.
         """
         p = self.probabilities()
         volume = self.volume()
         active = volume > 0
         n_active = int(active.sum())
-        frontier = self.grid.frontier_masks(self.half_width).any(axis=0) & active
+        frontier = self.grid.open_frontier(self.half_width)
         drawn = p > 0
         density = p[drawn] / volume[drawn]
         out = {f"{axis}_max": float(a) for axis, a in zip(AXES, self.half_width, strict=True)}

@@ -69,12 +69,6 @@ class RangeExpansion:
             self._frontier = self.grid.frontier_masks(self.half_width)
         return grew
 
-    @property
-    def open_frontier(self) -> np.ndarray:
-        """Cells on the edge of an axis that can still grow: where eq. 10's next decisions are judged."""
-        open_axes = self.half_width < self.grid.limits
-        return self._frontier[open_axes].any(axis=0) if open_axes.any() else np.zeros(self.grid.num_bins, bool)
-
     def state_dict(self) -> dict:
         return {
             "half_width": torch.from_numpy(self.half_width.copy()),

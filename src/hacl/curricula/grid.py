@@ -81,6 +81,13 @@ class CommandGrid:
         on_edge = (self.cell_high >= a) | (self.cell_low <= -a)  # (N, 3)
         return (on_edge & active[:, None]).T
 
+    def open_frontier(self, half_width: np.ndarray) -> np.ndarray:
+        """The active cells on the box's edge along an axis that can still grow (below its limit): where eq. 10
+        judges the next expansion, and what every sampler's frontier diagnostics count."""
+        a = np.asarray(half_width)
+        open_axes = a < self.limits
+        return self.frontier_masks(a)[open_axes].any(axis=0) if open_axes.any() else np.zeros(self.num_bins, bool)
+
     def sample_in_cells(self, bin_ids: np.ndarray, half_width: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """A command per bin, uniform in ``cell ∩ active box`` (eq. 9). Shape (n, 3), float32."""
         a = np.asarray(half_width)

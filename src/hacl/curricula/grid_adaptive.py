@@ -1,10 +1,20 @@
 """``grid_adaptive``: the grid curriculum of Margolis et al., *Rapid Locomotion via RL* (RSS 2022).
 
-Bins start at weight 1 if they meet the initial box and 0 elsewhere. An episode whose mean tracking
-rewards beat every threshold (r_lin > 0.8, r_ang > 0.5) raises its bin, and every bin within
-``neighbour_cells`` of it on each axis, by ``bump`` (0.2), clipped to 1; weights never fall. Bins are
-drawn with ``p = w / sum(w)``. Margolis' ``local_range`` of 0.55 m/s on 0.5 m/s bins reaches the
-adjacent bins, so the default here is one cell on each axis, diagonals included.
+Bins start at weight 1 if they meet the initial box and 0 elsewhere, and are drawn with ``p = w / sum(w)``
+(by overlap with the active box, eq. 9). An episode whose mean tracking rewards beat every threshold
+(r_lin > 0.8, r_ang > 0.5, the signal divided by the full episode length) is a success, and, as in
+Margolis' update:
+
+- its own bin gains ``bump`` (0.2) once per update call;
+- every bin whose centre lies within ``local_range`` of the successful bin's centre on every axis (itself
+  included) gains ``bump`` per success, so the bumps of several successes in one call add up;
+
+weights are clipped to 1 and never fall. ``local_range`` is in command units, as Margolis', and where
+this project's grid forces a choice the default says so: Margolis' 0.55 reaches the adjacent ~0.5-wide
+bins; on the paper's grid the vx cells are 0.7 m/s wide, so 0.55 would never reach a neighbour and the box
+could not grow in vx: the default is 0.75 m/s (the adjacent vx cell, not the one after). The yaw-rate
+cells are 0.4 rad/s wide and keep 0.55 (the adjacent cell). Margolis' Go1/Mini Cheetah grid has no lateral
+axis to spread along, so vy gets 0 (no vy neighbours: vy stays in the initial box).
 
 The active box is the initial box widened to hold every bin that gained weight outside it: the range
 grows through the neighbour bumps, not through eq. 10.
@@ -30,13 +40,14 @@ class GridAdaptiveConfig:
     r_ang_threshold: float = 0.5
     """Episode-mean r_ang an episode must beat (Margolis: 0.5)."""
     bump: float = 0.2
-    """Weight added to a successful bin and its neighbours (Margolis: 0.2)."""
-    neighbour_cells: tuple[int, int, int] = (1, 1, 1)
-    """Neighbourhood half-size in cells per axis (Margolis' local_range 0.55 on 0.5-wide bins: 1)."""
+    """Weight added to a successful bin and to each bin within local_range, per success (Margolis: 0.2)."""
+    local_range: tuple[float, float, float] = (0.75, 0.0, 0.55)
+    """Neighbourhood half-size (vx m/s, vy m/s, wz rad/s) between bin centres (Margolis: 0.55 on ~0.5-wide
+    bins; here 0.75 on vx to reach the adjacent 0.7 m/s cell, 0 on vy, which Margolis' grid lacks)."""
 
     def __post_init__(self) -> None:
-        if len(self.neighbour_cells) != 3 or min(self.neighbour_cells) < 0:
-            raise HaclError("grid_adaptive.neighbour_cells needs 3 values >= 0")
+        if len(self.local_range) != 3 or min(self.local_range) < 0:
+            raise HaclError("grid_adaptive.local_range needs 3 values >= 0 (vx, vy, wz)")
         if not 0 < self.bump <= 1:
             raise HaclError(f"grid_adaptive.bump must lie in (0, 1], got {self.bump}")
 
@@ -50,7 +61,9 @@ class GridAdaptive(Curriculum):
         super().__init__(grid, config, seed)
         self._initial_cells = grid.active_mask(grid.initial)
         self.weights = self._initial_cells.astype(np.float64)
-        self._structure = np.ones([2 * k + 1 for k in config.neighbour_cells], dtype=bool)
+        # bin centres are a cell width apart: the neighbours within local_range are whole cells on each axis
+        reach = np.floor(np.asarray(config.local_range) / grid.cell_width + 1e-9).astype(int)
+        self._neighbourhood = np.ones(2 * reach + 1)
         self._half_width = grid.initial.copy()
 
     @property
@@ -65,10 +78,10 @@ class GridAdaptive(Curriculum):
         success = (r_lin > cfg.r_lin_threshold) & (r_ang > cfg.r_ang_threshold)
         if not success.any():
             return
-        seeds = np.zeros(self.grid.num_bins, dtype=bool)
-        seeds[bin_ids[success]] = True
-        bumped = ndimage.binary_dilation(self.grid.as_volume(seeds), structure=self._structure).reshape(-1)
-        self.weights[bumped] = np.minimum(self.weights[bumped] + cfg.bump, 1.0)
+        successes = np.bincount(bin_ids[success], minlength=self.grid.num_bins).astype(np.float64)
+        near = ndimage.convolve(self.grid.as_volume(successes), self._neighbourhood, mode="constant").reshape(-1)
+        bumps = (successes > 0) + np.rint(near)
+        self.weights = np.minimum(self.weights + cfg.bump * bumps, 1.0)
         grown = (self.weights > 0) & ~self._initial_cells
         if grown.any():
             edge = np.maximum(self.grid.cell_high[grown], -self.grid.cell_low[grown]).max(axis=0)

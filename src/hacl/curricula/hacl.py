@@ -58,8 +58,9 @@ class HACLConfig:
     'paper': eq. 7 as printed (weights only rise; pi turns uniform); 'centered': u minus its active mean."""
     leak: float = 0.2
     """lambda of the leaky rule: the weights follow kappa u / lambda (= u at kappa = lambda = 0.2)."""
-    temperature: float = 0.25
-    """Leaky rule: pi ∝ (w + eps)^(1 / temperature); below 1 sharpens the ranking by predicted return."""
+    temperature: float = 0.1
+    """Leaky rule: pi ∝ (w + eps)^(1 / temperature); below 1 sharpens the ranking by predicted return (0.1 was
+    chosen on the Go1: it keeps pi_meta shaped after the box first grows, where 0.25 turned nearly uniform)."""
     frontier_floor: float = 0.5
     """Leaky rule: an open frontier cell (where eq. 10 judges) is drawn at least this fraction as often as
     under uniform sampling of the box, whatever its predicted return."""
@@ -236,7 +237,7 @@ class HACL(ExpandingCurriculum):
         return self.sampler.weights
 
     def probabilities(self) -> np.ndarray:
-        return self.sampler.probabilities(self.volume(), self.expansion.open_frontier)
+        return self.sampler.probabilities(self.volume(), self.grid.open_frontier(self.half_width))
 
     def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         active = self.active
@@ -273,7 +274,7 @@ class HACL(ExpandingCurriculum):
             "predictor_loss": self.predictor.last_loss,
         }
         if self.twin is not None:
-            q = self.twin.probabilities(volume, self.expansion.open_frontier)
+            q = self.twin.probabilities(volume, self.grid.open_frontier(self.half_width))
             support = p > 0
             out["kl_compare_predictor"] = float(np.sum(p[support] * np.log(p[support] / q[support])))
         return out

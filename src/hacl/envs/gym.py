@@ -23,6 +23,7 @@ from hacl.curricula.base import Curriculum
 from hacl.envs.config import EnvConfig
 from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.observations import POLICY_DIM
+from hacl.robots import NUM_JOINTS
 
 
 class QuadrupedGymEnv(gymnasium.Env):
@@ -40,7 +41,7 @@ class QuadrupedGymEnv(gymnasium.Env):
         self._command = command
         self._env: LocomotionEnv | None = None
         limit = self._config.action_clip
-        self.action_space = gymnasium.spaces.Box(-limit, limit, (12,), np.float32)
+        self.action_space = gymnasium.spaces.Box(-limit, limit, (NUM_JOINTS,), np.float32)
         self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (POLICY_DIM,), np.float32)
 
     def _curriculum(self, seed: int) -> Curriculum:

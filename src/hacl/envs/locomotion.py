@@ -25,14 +25,14 @@ import torch
 
 from hacl.curricula.base import Curriculum
 from hacl.envs import observations as obs_terms
-from hacl.envs import rewards as reward_terms
+from hacl.envs import terms
 from hacl.envs.config import EnvConfig
 from hacl.envs.episodes import curriculum_signal, episode_log
 from hacl.envs.model import build_model
-from hacl.envs.randomization import PRIVILEGED_PARAMETERS, sample_parameters
+from hacl.envs.randomization import COLUMN, COM_OFFSET, PRIVILEGED_PARAMETERS, sample_parameters
 from hacl.envs.terrains import HEIGHTFIELDS, PARKED_DEPTH, terrain_height
 from hacl.errors import HaclError
-from hacl.robots import LEGS
+from hacl.robots import LEGS, NUM_JOINTS
 
 BLOWUP_VELOCITY = 1e3  # |qvel| beyond this counts as a blown-up simulation
 NOMINAL_FOOT_DAMPRATIO = 1.0
@@ -48,6 +48,12 @@ class StepResult:
     dones: np.ndarray
     time_outs: np.ndarray
     log: dict[str, float]
+    joint_torques: np.ndarray
+    """(n, joints) actuator torques of the step (N m), before any reset."""
+    body_contact: np.ndarray
+    """(n, 5) normal force on the trunk and the four thighs (N)."""
+    foot_contact: np.ndarray
+    """(n, 4) bool: each foot on the ground."""
 
 
 class LocomotionEnv:
@@ -58,7 +64,7 @@ class LocomotionEnv:
         self.curriculum = curriculum
         self.model, self.robot, terrain_geoms = build_model(config)
         self.num_envs = n = config.num_envs
-        self.num_actions = 12
+        self.num_actions = NUM_JOINTS
         self.dt = config.control_dt
         self.max_episode_steps = config.max_episode_steps
         self.rng = np.random.default_rng(config.seed)
@@ -106,11 +112,11 @@ class LocomotionEnv:
         self.commands = np.zeros((n, 3))
         self.bins = np.zeros(n, dtype=np.int64)
         self.parameters = sample_parameters(config.randomization, n, self.rng)
-        self.actions = np.zeros((n, 12))
-        self.last_actions = np.zeros((n, 12))
-        self.last_joint_vel = np.zeros((n, 12))
+        self.actions = np.zeros((n, NUM_JOINTS))
+        self.last_actions = np.zeros((n, NUM_JOINTS))
+        self.last_joint_vel = np.zeros((n, NUM_JOINTS))
         self.latency_steps = max(config.randomization.max_latency_steps, 0) + 1
-        self.action_history = np.zeros((self.latency_steps, n, 12))
+        self.action_history = np.zeros((self.latency_steps, n, NUM_JOINTS))
         self.feet_air_time = np.zeros((n, 4))
         self.episode_step = np.zeros(n, dtype=np.int64)
         """Control steps into the episode (for the time limit; staggered at start)."""
@@ -141,7 +147,7 @@ class LocomotionEnv:
         yaw = self.rng.uniform(-np.pi, np.pi, m)
         self.qpos[ids, 2] = self.robot.standing_height + self.spawn_height[ids] + 0.02
         self.qpos[ids, 3:7] = np.stack([np.cos(yaw / 2), np.zeros(m), np.zeros(m), np.sin(yaw / 2)], axis=1)
-        self.qpos[ids, 7:] = self.default_pose + self.rng.uniform(-0.1, 0.1, (m, 12))
+        self.qpos[ids, 7:] = self.default_pose + self.rng.uniform(-0.1, 0.1, (m, NUM_JOINTS))
         self.qvel[ids, :6] = self.rng.uniform(-0.3, 0.3, (m, 6))
         self.ctrl[ids] = self.default_pose
 
@@ -194,16 +200,16 @@ class LocomotionEnv:
     def _apply_parameters(self, ids: np.ndarray) -> None:
         """Write the randomised parameters of these envs into their model fields."""
         p = self.parameters[ids]
-        friction = p[:, 0] * self.terrain_friction[ids]
+        friction = p[:, COLUMN["friction"]] * self.terrain_friction[ids]
+        damping = np.maximum(NOMINAL_FOOT_DAMPRATIO - p[:, COLUMN["restitution"]], 0.1)
         for geom in self.foot_geoms:
             self.geom_friction[ids, geom, 0] = friction
-            self.geom_solref[ids, geom] = np.stack(
-                [np.full(len(ids), SOLREF_TIMECONST), np.maximum(NOMINAL_FOOT_DAMPRATIO - p[:, 1], 0.1)], axis=1
-            )
-        self.body_mass[ids, self.trunk_id] = self.nominal_trunk_mass + p[:, 2]
-        self.body_ipos[ids, self.trunk_id] = self.nominal_trunk_com + p[:, 3:6]
-        kp = self.robot.kp * p[:, 6] * p[:, 7]
-        kd = self.robot.kd * p[:, 6] * p[:, 8]
+            self.geom_solref[ids, geom] = np.stack([np.full(len(ids), SOLREF_TIMECONST), damping], axis=1)
+        self.body_mass[ids, self.trunk_id] = self.nominal_trunk_mass + p[:, COLUMN["added_mass"]]
+        self.body_ipos[ids, self.trunk_id] = self.nominal_trunk_com + p[:, COM_OFFSET]
+        strength = p[:, COLUMN["motor_strength"]]
+        kp = self.robot.kp * strength * p[:, COLUMN["kp_factor"]]
+        kd = self.robot.kd * strength * p[:, COLUMN["kd_factor"]]
         self.gainprm[ids, :, 0] = kp[:, None]
         self.biasprm[ids, :, 1] = -kp[:, None]
         self.biasprm[ids, :, 2] = -kd[:, None]
@@ -211,116 +217,108 @@ class LocomotionEnv:
 
     # ------------------------------------------------------------------ stepping
     def step(self, actions: np.ndarray) -> StepResult:
-        """One control step of every env."""
-        cfg, n = self.config, self.num_envs
-        actions = np.asarray(actions, dtype=np.float64).reshape(n, 12)
-        bad_action = ~np.all(np.isfinite(actions), axis=1)
-        actions = np.where(bad_action[:, None], 0.0, np.clip(actions, -cfg.action_clip, cfg.action_clip))
-        self.last_actions = self.actions
-        self.actions = actions
-
-        slot = self.step_count % self.latency_steps
-        self.action_history[slot] = actions
-        delay = self.parameters[:, 9].astype(np.int64)
-        applied = self.action_history[(slot - delay) % self.latency_steps, np.arange(n)]
-        self.ctrl[:] = self.default_pose + self.robot.action_scale * applied
-        self._push()
+        """One control step of every env: act, simulate, measure, reward, terminate, reset, observe."""
+        cfg = self.config
+        bad_action = self._act(actions)
         start = time.perf_counter()
-        expected_time = self.sim_time + cfg.decimation * cfg.sim_dt - 1e-9
-        failed = ~self._finite_state()
-        try:
-            self.batch.step(nstep=cfg.decimation)
-        except mujoco.batch.SimulationError as err:  # those sims kept their state; the others stepped
-            failed[err.ids] = True
+        blown_up = self._simulate()
         self.timings["physics"] += (now := time.perf_counter()) - start
         start = now
-        self.step_count += 1
-        self.episode_step += 1
-        self.steps_run += 1
-
-        # MuJoCo resets a simulation whose state went bad (its clock restarts): that is a blow-up too.
-        blown_up = failed | (self.sim_time < expected_time)
-        blown_up |= ~self._finite_state()
-        blown_up |= np.any(np.abs(self.qvel) > BLOWUP_VELOCITY, axis=1)
-        if blown_up.any():  # keep NaN out of every computation below; these envs are reset
-            self.qpos[blown_up] = self.model.key_qpos[0]
-            self.qvel[blown_up] = 0.0
-        self._wrap_heightfield_envs()
-
-        sensordata = self.batch.bind("sensordata")
-        joint_torques = np.nan_to_num(self.batch.bind("actuator_force"))
-        self.state = state = obs_terms.read_state(self.qpos, self.qvel)
-        body_contact = self.body_contact_forces()
-        foot_contact = sensordata[:, self.sensor_feet] > 1.0
-
-        scales, sigma = cfg.rewards, cfg.rewards.tracking_sigma
-        r_lin = reward_terms.tracking_lin_vel(self.commands[:, :2], state.lin_vel[:, :2], sigma)
-        r_ang = reward_terms.tracking_ang_vel(self.commands[:, 2], state.ang_vel[:, 2], sigma)
-        first_contact = (self.feet_air_time > 0) & foot_contact
-        self.feet_air_time += self.dt
-        terms = {
-            "tracking_lin_vel": r_lin,
-            "tracking_ang_vel": r_ang,
-            "lin_vel_z": reward_terms.lin_vel_z(state.lin_vel),
-            "ang_vel_xy": reward_terms.ang_vel_xy(state.ang_vel),
-            "orientation": reward_terms.orientation(state.gravity),
-            "torques": reward_terms.torques(joint_torques),
-            "dof_acc": reward_terms.dof_acc(state.joint_vel, self.last_joint_vel, self.dt),
-            "action_rate": reward_terms.action_rate(self.actions, self.last_actions),
-            "collision": reward_terms.collision(body_contact),
-            "dof_pos_limits": reward_terms.dof_pos_limits(
-                state.joint_pos, self.joint_lower, self.joint_upper, scales.soft_dof_pos_limit
-            ),
-            "feet_air_time": reward_terms.feet_air_time(
-                first_contact, self.feet_air_time, self.commands[:, :2], scales.air_time_target
-            ),
-        }
-        self.feet_air_time *= ~foot_contact
-        rewards = np.zeros(n)
-        log: dict[str, float] = {}
+        data = self._measure()
+        values = terms.reward_values(data, cfg.rewards)
         penalty = 1.0 if self.curriculum is None else self.curriculum.penalty_scale(self.step_count)
-        for name, value in terms.items():
-            scale = getattr(scales, name)
-            weighted = (scale * penalty if scale < 0 else scale) * value * self.dt
-            rewards += weighted
-            log[f"reward/{name}"] = float(weighted.mean())
-        self.last_joint_vel = state.joint_vel.copy()
-        self.episode_r_lin += r_lin
-        self.episode_r_ang += r_ang
+        weighted = terms.weighted_rewards(values, cfg.rewards, self.dt, penalty)
+        rewards = np.sum(list(weighted.values()), axis=0)
+        rewards[bad_action | blown_up] = 0.0
+        self.last_joint_vel = data.state.joint_vel.copy()
+        self.episode_r_lin += values["tracking_lin_vel"]
+        self.episode_r_ang += values["tracking_ang_vel"]
         self.episode_return += rewards
         self.episode_distance += np.linalg.norm(self.qvel[:, :2], axis=1) * self.dt
 
-        fell = np.any(body_contact > cfg.contact_force_threshold, axis=1)
-        tipped = state.gravity[:, 2] > -np.cos(cfg.max_tilt)
+        ended = terms.terminations(data, cfg) | {"nan_actions": bad_action, "blown_up": blown_up}
+        terminated = np.any(list(ended.values()), axis=0)
         time_outs = self.episode_step >= self.max_episode_steps
-        terminated = fell | tipped | bad_action | blown_up
-        dones = terminated | time_outs
-        rewards[bad_action | blown_up] = 0.0
-
-        done_ids = np.flatnonzero(dones)
+        done_ids = np.flatnonzero(terminated | time_outs)
         self.timings["rewards"] += (now := time.perf_counter()) - start
         start = now
+        log = {f"reward/{name}": float(w.mean()) for name, w in weighted.items()}
         log |= self._finish_episodes(done_ids)
-        log |= {
-            "env/fell": float(fell.sum()),
-            "env/tipped": float(tipped.sum()),
-            "env/time_outs": float(time_outs.sum()),
-            "env/nan_actions": float(bad_action.sum()),
-            "env/blown_up": float(blown_up.sum()),
-            "env/terrain_level": float(self.terrain_level.mean()),
-        }
+        log |= {f"env/{name}": float(e.sum()) for name, e in ended.items()}
+        log |= {"env/time_outs": float(time_outs.sum()), "env/terrain_level": float(self.terrain_level.mean())}
         self.reset_envs(done_ids)
         if cfg.command_resample_s is not None:
             self._resample_commands()
         self.timings["reset"] += (now := time.perf_counter()) - start
         self.observations = self._observe(fill_history=done_ids)
         self.timings["observe"] += time.perf_counter() - now
-        return StepResult(self.observations, rewards, dones, time_outs & ~terminated, log)
+        contacts = data.joint_torques, data.body_contact, data.foot_contact
+        return StepResult(self.observations, rewards, terminated | time_outs, time_outs & ~terminated, log, *contacts)
 
-    def body_contact_forces(self) -> np.ndarray:
-        """(n, 5) normal contact force on the trunk and the four thighs (touch sensors), N."""
-        sensordata = self.batch.bind("sensordata")
-        return np.concatenate([sensordata[:, [self.sensor_trunk]], sensordata[:, self.sensor_thighs]], axis=1)
+    def _act(self, actions: np.ndarray) -> np.ndarray:
+        """Clip the actions, hold them back by each env's latency, write the joint targets; which envs sent a
+        non-finite action (they get zeros and end)."""
+        cfg, n = self.config, self.num_envs
+        actions = np.asarray(actions, dtype=np.float64).reshape(n, self.num_actions)
+        bad_action = ~np.all(np.isfinite(actions), axis=1)
+        actions = np.where(bad_action[:, None], 0.0, np.clip(actions, -cfg.action_clip, cfg.action_clip))
+        self.last_actions = self.actions
+        self.actions = actions
+        slot = self.step_count % self.latency_steps
+        self.action_history[slot] = actions
+        delay = self.parameters[:, COLUMN["latency"]].astype(np.int64)
+        applied = self.action_history[(slot - delay) % self.latency_steps, np.arange(n)]
+        self.ctrl[:] = self.default_pose + self.robot.action_scale * applied
+        self._push()
+        return bad_action
+
+    def _simulate(self) -> np.ndarray:
+        """``decimation`` physics steps of every env; which envs blew up (their state is put back to the
+        keyframe so that no NaN reaches the terms; they end this step)."""
+        cfg = self.config
+        expected_time = self.sim_time + cfg.decimation * cfg.sim_dt - 1e-9
+        failed = ~self._finite_state()
+        try:
+            self.batch.step(nstep=cfg.decimation)
+        except mujoco.batch.SimulationError as err:  # those sims kept their state; the others stepped
+            failed[err.ids] = True
+        self.step_count += 1
+        self.episode_step += 1
+        self.steps_run += 1
+        # MuJoCo resets a simulation whose state went bad (its clock restarts): that is a blow-up too.
+        blown_up = failed | (self.sim_time < expected_time)
+        blown_up |= ~self._finite_state()
+        blown_up |= np.any(np.abs(self.qvel) > BLOWUP_VELOCITY, axis=1)
+        if blown_up.any():
+            self.qpos[blown_up] = self.model.key_qpos[0]
+            self.qvel[blown_up] = 0.0
+        self._wrap_heightfield_envs()
+        return blown_up
+
+    def _measure(self) -> terms.StepData:
+        """Read the state, torques and contacts the terms need; advance the feet's air time."""
+        self.state = state = obs_terms.read_state(self.qpos, self.qvel)
+        touch = self.batch.bind("sensordata")
+        foot_contact = touch[:, self.sensor_feet] > 1.0
+        first_contact = (self.feet_air_time > 0) & foot_contact
+        self.feet_air_time += self.dt
+        air_time = self.feet_air_time.copy()
+        self.feet_air_time *= ~foot_contact
+        return terms.StepData(
+            state=state,
+            commands=self.commands,
+            actions=self.actions,
+            last_actions=self.last_actions,
+            last_joint_vel=self.last_joint_vel,
+            joint_torques=np.nan_to_num(self.batch.bind("actuator_force")),
+            body_contact=np.concatenate([touch[:, [self.sensor_trunk]], touch[:, self.sensor_thighs]], axis=1),
+            foot_contact=foot_contact,
+            first_contact=first_contact,
+            feet_air_time=air_time,
+            joint_lower=self.joint_lower,
+            joint_upper=self.joint_upper,
+            dt=self.dt,
+        )
 
     def _finite_state(self) -> np.ndarray:
         """Per env: are qpos and qvel all finite."""
@@ -335,7 +333,7 @@ class LocomotionEnv:
         steps = self.steps_run[ids]
         r_lin, r_ang = curriculum_signal(self.episode_r_lin[ids], self.episode_r_ang[ids], steps, np.maximum(left, 0))
         if self.curriculum is not None and len(ids):
-            self.curriculum.update(self.bins[ids], r_lin, r_ang)
+            self.curriculum.update(self.bins[ids], r_lin, r_ang, self.step_count, self.max_episode_steps)
         return r_lin, r_ang
 
     def _finish_episodes(self, ids: np.ndarray) -> dict[str, float]:

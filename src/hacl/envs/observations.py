@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hacl.envs.config import NoiseConfig
+from hacl.robots.spec import NUM_JOINTS
 
 COMMAND_SCALE = np.array([2.0, 2.0, 0.25])
 LIN_VEL_SCALE = 2.0
@@ -22,9 +23,9 @@ POLICY_NAMES = (
     "command_vx",
     "command_vy",
     "command_wz",
-    *(f"dof_pos_{i}" for i in range(12)),
-    *(f"dof_vel_{i}" for i in range(12)),
-    *(f"last_action_{i}" for i in range(12)),
+    *(f"dof_pos_{i}" for i in range(NUM_JOINTS)),
+    *(f"dof_vel_{i}" for i in range(NUM_JOINTS)),
+    *(f"last_action_{i}" for i in range(NUM_JOINTS)),
     *(f"ang_vel_{a}" for a in "xyz"),
 )
 POLICY_DIM = len(POLICY_NAMES)
@@ -65,8 +66,8 @@ def read_state(qpos: np.ndarray, qvel: np.ndarray) -> RobotState:
         lin_vel=np.einsum("nji,nj->ni", rot, qvel[:, 0:3]),  # R^T v: the free joint's velocity is in world axes
         ang_vel=qvel[:, 3:6].copy(),  # a free joint's angular velocity is already in the body frame
         gravity=-rot[:, 2, :],  # R^T (0, 0, -1)
-        joint_pos=qpos[:, 7:19].copy(),
-        joint_vel=qvel[:, 6:18].copy(),
+        joint_pos=qpos[:, 7 : 7 + NUM_JOINTS].copy(),
+        joint_vel=qvel[:, 6 : 6 + NUM_JOINTS].copy(),
     )
 
 
@@ -93,9 +94,9 @@ def noise_vector(noise: NoiseConfig) -> np.ndarray:
         [
             np.full(3, noise.gravity),
             np.zeros(3),
-            np.full(12, noise.dof_pos),
-            np.full(12, noise.dof_vel * DOF_VEL_SCALE),
-            np.zeros(12),
+            np.full(NUM_JOINTS, noise.dof_pos),
+            np.full(NUM_JOINTS, noise.dof_vel * DOF_VEL_SCALE),
+            np.zeros(NUM_JOINTS),
             np.full(3, noise.ang_vel * ANG_VEL_SCALE),
         ]
     )

@@ -39,6 +39,10 @@ PRIVILEGED_PARAMETERS = (
     "kd_factor",
     "latency",
 )
+COLUMN = {name: i for i, name in enumerate(PRIVILEGED_PARAMETERS)}
+"""Column of each parameter in the (n, len(PRIVILEGED_PARAMETERS)) parameter array."""
+COM_OFFSET = slice(COLUMN["com_x"], COLUMN["com_z"] + 1)
+"""The three COM-offset columns (x, y, z)."""
 
 
 @dataclass(frozen=True)
@@ -74,16 +78,15 @@ class RandomizationConfig:
 def sample_parameters(config: RandomizationConfig, n: int, rng: np.random.Generator) -> np.ndarray:
     """(n, len(PRIVILEGED_PARAMETERS)) parameter values, in that column order."""
     out = np.zeros((n, len(PRIVILEGED_PARAMETERS)))
+    factors = ("motor_strength", "kp_factor", "kd_factor")
     if not config.enabled:
-        out[:, 0] = 1.0
-        out[:, 6:9] = 1.0
+        out[:, COLUMN["friction"]] = 1.0
+        out[:, [COLUMN[name] for name in factors]] = 1.0
         return out
-    out[:, 0] = rng.uniform(*config.friction, n)
-    out[:, 1] = rng.uniform(*config.restitution, n)
-    out[:, 2] = rng.uniform(*config.added_mass, n)
-    out[:, 3:6] = rng.uniform(-config.com_offset, config.com_offset, (n, 3))
-    out[:, 6] = rng.uniform(*config.motor_strength, n)
-    out[:, 7] = rng.uniform(*config.kp_factor, n)
-    out[:, 8] = rng.uniform(*config.kd_factor, n)
-    out[:, 9] = rng.integers(config.min_latency_steps, config.max_latency_steps + 1, n)
+    for name in ("friction", "restitution", "added_mass"):
+        out[:, COLUMN[name]] = rng.uniform(*getattr(config, name), n)
+    out[:, COM_OFFSET] = rng.uniform(-config.com_offset, config.com_offset, (n, 3))
+    for name in factors:
+        out[:, COLUMN[name]] = rng.uniform(*getattr(config, name), n)
+    out[:, COLUMN["latency"]] = rng.integers(config.min_latency_steps, config.max_latency_steps + 1, n)
     return out

@@ -137,9 +137,7 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
     for _ in range(steps):
         result = env.step(policy(env.observations))
         alive &= ~(result.dones & ~result.time_outs)
-        state = env.state
-        torques = np.nan_to_num(env.batch.bind("actuator_force"))
-        contacts = env.body_contact_forces()
+        state, torques, contacts = env.state, result.joint_torques, result.body_contact
         height = env.qpos[:, 2] - terrain_height(kind, env.qpos[:, :2], env_config.terrain)
         step_penalties = metrics.stability_penalties(
             state.gravity,

@@ -22,7 +22,7 @@ import torch
 
 from hacl.envs.observations import ANG_VEL_SCALE, COMMAND_SCALE, DOF_VEL_SCALE, POLICY_NAMES
 from hacl.errors import HaclError
-from hacl.robots import get_robot
+from hacl.robots import NUM_JOINTS, get_robot
 from hacl.training.policies import example_observations, load_policies
 
 TOLERANCE = 1e-5
@@ -42,7 +42,7 @@ def sidecar(policies, checkpoint: Path) -> dict[str, Any]:
             "shape": ["batch", env.history_length * len(POLICY_NAMES)],
             "layout": f"{env.history_length} frames of the observation below, oldest first, newest last",
         },
-        "output": {"name": "actions", "shape": ["batch", 12], "clip": env.action_clip},
+        "output": {"name": "actions", "shape": ["batch", NUM_JOINTS], "clip": env.action_clip},
         "observation": {
             "names": list(POLICY_NAMES),
             "scales": {

@@ -4,7 +4,7 @@ from hacl.errors import HaclError
 from hacl.robots.go1 import GO1
 from hacl.robots.go2 import GO2
 from hacl.robots.mini_cheetah import MINI_CHEETAH
-from hacl.robots.spec import JOINTS_PER_LEG, LEGS, RobotSpec
+from hacl.robots.spec import JOINTS_PER_LEG, LEGS, NUM_JOINTS, RobotSpec
 
 ROBOTS: dict[str, RobotSpec] = {r.name: r for r in (GO1, GO2, MINI_CHEETAH)}
 
@@ -16,4 +16,4 @@ def get_robot(name: str) -> RobotSpec:
     return ROBOTS[name]
 
 
-__all__ = ["JOINTS_PER_LEG", "LEGS", "ROBOTS", "RobotSpec", "get_robot"]
+__all__ = ["JOINTS_PER_LEG", "LEGS", "NUM_JOINTS", "ROBOTS", "RobotSpec", "get_robot"]

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 LEGS = ("FR", "FL", "RR", "RL")
 JOINTS_PER_LEG = ("hip", "thigh", "calf")
+NUM_JOINTS = len(LEGS) * len(JOINTS_PER_LEG)
+"""Actuated joints: the action size and the joint blocks of every observation."""
 
 Vec3 = tuple[float, float, float]
 

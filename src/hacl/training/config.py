@@ -88,6 +88,9 @@ class TrainConfig:
     seed: int = 0
     device: str = "cpu"
     """Where PPO and the student train ("cuda", "cuda:1"); the physics and the curriculum stay on the CPU."""
+    update_precision: Literal["fp32", "bf16"] = "fp32"
+    """'bf16': the PPO and student updates run under bfloat16 autocast (matrix products in bf16, weights,
+    optimiser state and rollout in fp32); docs/training.md has what it buys and its loss check."""
     log_dir: Path = Path("runs")
     run_name: str | None = None
     """Folder name under log_dir; default: <robot>_<curriculum>_seed<seed>."""

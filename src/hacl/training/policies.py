@@ -11,12 +11,12 @@ from tensordict import TensorDict
 
 from hacl.envs.observations import POLICY_DIM
 from hacl.envs.randomization import PRIVILEGED_PARAMETERS
+from hacl.robots import NUM_JOINTS
 from hacl.training.config import TrainConfig
 from hacl.training.models import StudentPolicy, TeacherActor, adaptation_module
 from hacl.training.trainer import config_from_checkpoint, load_checkpoint, rsl_rl_config
 
 EXTRINSICS_DIM = 3 + len(PRIVILEGED_PARAMETERS)
-NUM_ACTIONS = 12
 
 
 @dataclass
@@ -58,7 +58,7 @@ def load_policies(path: Path) -> Policies:
     actor_cfg = dict(rsl_rl_config(config)["actor"])
     actor_class = actor_cfg.pop("class_name")
     obs = example_observations(config)
-    teacher = actor_class(obs, {"actor": ["policy", "extrinsics"]}, "actor", NUM_ACTIONS, **actor_cfg)
+    teacher = actor_class(obs, {"actor": ["policy", "extrinsics"]}, "actor", NUM_JOINTS, **actor_cfg)
     teacher.load_state_dict(state["ppo"]["actor_state_dict"])
     adaptation = adaptation_module(config, obs["history"].shape[-1])
     adaptation.load_state_dict(state["student"]["adaptation"])

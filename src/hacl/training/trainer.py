@@ -162,8 +162,9 @@ class Trainer:
                     logs.append(extras["log"])
                 self.alg.compute_returns(obs)
             collect = time.perf_counter() - start
-            losses = self.alg.update()
-            losses |= self.distillation.update(self.alg.storage.observations)
+            with self._update_autocast():
+                losses = self.alg.update()
+                losses |= self.distillation.update(self.alg.storage.observations)
             self.iteration += 1
             metrics = _mean_logs(logs) | {k if "/" in k else f"loss/{k}": float(v) for k, v in losses.items()}
             metrics |= {f"curriculum/{k}": float(v) for k, v in self.curriculum.stats().items()}
@@ -192,6 +193,11 @@ class Trainer:
                 break
         if writer is not None:
             writer.close()
+
+    def _update_autocast(self) -> torch.autocast:
+        """bfloat16 autocast around the updates when the config asks for it (a no-op context otherwise)."""
+        device_type = torch.device(self.config.device).type
+        return torch.autocast(device_type, dtype=torch.bfloat16, enabled=self.config.update_precision == "bf16")
 
 
 def _mean_logs(logs: list[dict[str, float]]) -> dict[str, float]:

@@ -1,0 +1,50 @@
+"""grid_adaptive and fixed_schedule follow their sources' update rules (Margolis et al.; legged_gym)."""
+
+import numpy as np
+import pytest
+
+from hacl.curricula import make_curriculum
+
+
+def _cell(grid, vx, vy, wz):
+    return int(grid.bin_of(np.array([vx, vy, wz]))[0])
+
+
+def test_grid_adaptive_bumps_the_bins_within_local_range_and_the_bumps_add_up():
+    c = make_curriculum("grid_adaptive")
+    g = c.grid
+    edge = _cell(g, 1.2, 0.1, 0.2)  # vx cell [0.7, 1.4] holds the initial box's edge (1.0)
+    out_vx = _cell(g, 1.8, 0.1, 0.2)  # next vx cell [1.4, 2.1]: outside the initial box, weight 0
+    two_out = _cell(g, 2.5, 0.1, 0.2)
+    out_diag = _cell(g, 1.8, 0.1, 0.6)  # also the adjacent wz cell (within 0.55 rad/s of 0.2)
+    out_vy = _cell(g, 1.8, 0.3, 0.2)  # adjacent vy cell: Margolis' grid has no vy neighbours
+    assert c.weights[out_vx] == c.weights[two_out] == 0.0
+    c.update(np.array([edge, edge]), np.array([0.9, 0.9]), np.array([0.9, 0.9]))
+    assert c.weights[out_vx] == pytest.approx(0.4)  # two successes within range: 2 x 0.2
+    assert c.weights[out_diag] == pytest.approx(0.4)
+    assert c.weights[two_out] == 0.0 and c.weights[out_vy] == 0.0
+    assert c.weights[edge] == 1.0  # already 1 (initial box), clipped
+    assert c.half_width[0] == pytest.approx(2.1) and c.half_width[1] == pytest.approx(0.5)
+    c.update(np.array([out_vx]), np.array([0.9]), np.array([0.9]))
+    # own bump (once per call) + its own neighbourhood bump: +0.4 on the successful bin
+    assert c.weights[out_vx] == pytest.approx(0.8)
+    assert c.weights[two_out] == pytest.approx(0.2)
+    before = c.weights.copy()
+    c.update(np.array([out_vx]), np.array([0.9]), np.array([0.4]))  # r_ang below 0.5: not a success
+    np.testing.assert_array_equal(c.weights, before)
+
+
+def test_fixed_schedule_is_judged_once_per_episode_length_and_widens_vx_only():
+    c = make_curriculum("fixed_schedule")
+    good = (np.zeros(4, dtype=np.int64), np.full(4, 0.9), np.full(4, 0.9))
+    c.update(*good, env_step=999, episode_steps=1000)
+    np.testing.assert_allclose(c.half_width, c.grid.initial)  # not a judging step
+    c.update(*good, env_step=1000, episode_steps=1000)
+    np.testing.assert_allclose(c.half_width, c.grid.initial + np.array([0.5, 0.0, 0.0]))
+    c.update(good[0], np.full(4, 0.7), good[2], env_step=2000, episode_steps=1000)  # below 0.8: stays
+    np.testing.assert_allclose(c.half_width, c.grid.initial + np.array([0.5, 0.0, 0.0]))
+    c.update(*good)  # no clock (the surrogate test bed): judged at every call
+    np.testing.assert_allclose(c.half_width, c.grid.initial + np.array([1.0, 0.0, 0.0]))
+    every_axis = make_curriculum("fixed_schedule", grow_axes=("vx", "vy", "wz"))
+    every_axis.update(*good)
+    np.testing.assert_allclose(every_axis.half_width, np.minimum(c.grid.initial + 0.5, c.grid.limits))
