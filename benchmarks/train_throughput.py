@@ -4,7 +4,8 @@ Each preset runs warm-up iterations, then timed ones of the trainer's own loop (
 HACL with its GRU predictor), split into: physics (MuJoCo stepping), obs/reward (state, rewards,
 terminations, observations, resets), curriculum (sample + update + predictor training), policy
 inference (actor and critic forward, storage), PPO update (returns and the optimisation epochs), student
-(the adaptation module's pass over the rollout). Beside it, in the same run, raw ``mujoco.batch`` stepping
+(the adaptation module's pass over the rollout); each preset with fp32 and with bf16-autocast
+updates. Beside it, in the same run, raw ``mujoco.batch`` stepping
 of the same model, solver and env count (``env_throughput.raw_steps_per_second``); the ratio end-to-end
 env-steps/s / raw control steps/s is the share of MuJoCo's own speed that training keeps.
 
@@ -70,20 +71,20 @@ def main() -> None:
     args = parser.parse_args()
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; Go1, flat, DR on, hacl (gru)")
     print(
-        "| preset | envs | MLP | env-steps/s | raw control steps/s | ratio | physics | obs/reward/reset | "
+        "| preset | updates | envs | MLP | env-steps/s | raw control steps/s | ratio | physics | obs/reward/reset | "
         "curriculum | policy inference | PPO update | student | other |"
     )
-    print("| --- " * 13 + "|")
-    for preset in ("default", "cpu"):
-        config = apply_preset(TrainConfig(), preset)
+    print("| --- " * 14 + "|")
+    for preset, precision in (("default", "fp32"), ("default", "bf16"), ("cpu", "fp32"), ("cpu", "bf16")):
+        config = dataclasses.replace(apply_preset(TrainConfig(), preset), update_precision=precision)
         if args.quick:
             config = dataclasses.replace(config, env=dataclasses.replace(config.env, num_envs=64))
         speed, shares = measure(config, args.warmup, args.iterations)
         raw = raw_steps_per_second(config.env, steps=5 if args.quick else 20)
         dims = "-".join(map(str, config.policy.hidden_dims))
         cells = " | ".join(f"{100 * shares[k]:.0f} %" for k in shares)
-        row = f"| {preset} | {config.env.num_envs} | {dims} | {speed:,.0f} | {raw:,.0f} | {speed / raw:.2f} | {cells} |"
-        print(row, flush=True)
+        head = f"| {preset} | {precision} | {config.env.num_envs} | {dims}"
+        print(f"{head} | {speed:,.0f} | {raw:,.0f} | {speed / raw:.2f} | {cells} |", flush=True)
 
 
 if __name__ == "__main__":
