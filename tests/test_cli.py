@@ -77,6 +77,25 @@ def test_wrong_typed_curriculum_option_is_one_line_before_any_folder(tmp_path):
     assert not log_dir.exists()
 
 
+def test_impossible_training_options_are_one_line_before_any_folder(tmp_path):
+    """Issue 13: PPO, policy, env and run-name values that cannot train are refused by the parser."""
+    log_dir = tmp_path / "runs"
+    for args, says in (
+        (("--ppo.num-mini-batches", "0"), "num_mini_batches must be >= 1"),
+        (("--ppo.num-learning-epochs", "0"), "num_learning_epochs"),
+        (("--ppo.learning-rate", "-1"), "learning_rate"),
+        (("--policy.activation", "foo"), "activation"),
+        (("--env.action-clip", "-1"), "action_clip"),
+        (("--run-name", "../../escaped"), "run_name must be a folder name"),
+        (("--run-name", str(tmp_path / "absolute")), "run_name must be a folder name"),
+    ):
+        result = _run_cli("train", "--log-dir", str(log_dir), "--iterations", "1", *args)
+        assert result.returncode == 2 and "Traceback" not in result.stderr, args
+        assert result.stderr.count("\n") == 1 and says in result.stderr, result.stderr
+    assert not log_dir.exists() and not (tmp_path / "absolute").exists()
+    assert not (tmp_path.parent / "escaped").exists()
+
+
 def test_unwritable_output_is_one_line(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")

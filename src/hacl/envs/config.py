@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -90,6 +91,13 @@ class EnvConfig:
             raise HaclError(f"num_envs must be >= 1, got {self.num_envs}")
         if self.sim_dt <= 0 or self.decimation < 1 or self.episode_length_s <= 0:
             raise HaclError("sim_dt and episode_length_s must be positive and decimation >= 1")
+        if self.action_clip <= 0 or self.contact_force_threshold <= 0 or not 0 < self.max_tilt <= math.pi:
+            raise HaclError(
+                "action_clip and contact_force_threshold must be positive and max_tilt in (0, pi], got "
+                f"{self.action_clip}, {self.contact_force_threshold} and {self.max_tilt}"
+            )
+        if self.push_interval_s < 0 or self.push_velocity < 0:
+            raise HaclError("push_interval_s and push_velocity must be >= 0")
         if self.history_length < 1:
             raise HaclError(f"history_length must be >= 1, got {self.history_length}")
 

@@ -35,13 +35,29 @@ class PPOConfig:
     value_loss_coef: float = 1.0
     max_grad_norm: float = 1.0
 
+    def __post_init__(self) -> None:
+        if min(self.num_steps_per_env, self.num_learning_epochs, self.num_mini_batches) < 1:
+            raise HaclError(
+                "ppo.num_steps_per_env, num_learning_epochs and num_mini_batches must be >= 1, got "
+                f"{self.num_steps_per_env}, {self.num_learning_epochs} and {self.num_mini_batches}"
+            )
+        if min(self.learning_rate, self.desired_kl, self.clip_param, self.max_grad_norm) <= 0:
+            raise HaclError("ppo.learning_rate, desired_kl, clip_param and max_grad_norm must be positive")
+        if not (0.0 < self.gamma <= 1.0 and 0.0 <= self.lam <= 1.0):
+            raise HaclError(f"ppo.gamma must lie in (0, 1] and ppo.lam in [0, 1], got {self.gamma} and {self.lam}")
+        if min(self.entropy_coef, self.value_loss_coef) < 0:
+            raise HaclError("ppo.entropy_coef and value_loss_coef must be >= 0")
+
 
 @dataclass(frozen=True)
 class PolicyConfig:
     """Actor-critic MLPs (the paper's: 512-256-128)."""
 
     hidden_dims: tuple[int, ...] = (512, 256, 128)
-    activation: str = "elu"
+    activation: Literal[
+        "elu", "selu", "relu", "crelu", "lrelu", "tanh", "sigmoid", "softplus", "gelu", "swish", "mish", "identity"
+    ] = "elu"
+    """Hidden-layer activation (rsl-rl's names)."""
     init_std: float = 1.0
     obs_normalization: bool = True
     encoder_hidden_dims: tuple[int, ...] = (64, 32)
@@ -96,6 +112,10 @@ class TrainConfig:
     """Folder name under log_dir; default: <robot>_<curriculum>_seed<seed>."""
 
     def __post_init__(self) -> None:
+        if self.run_name is not None and (
+            not self.run_name.strip() or Path(self.run_name).name != self.run_name or self.run_name in (".", "..")
+        ):
+            raise HaclError(f"run_name must be a folder name, not a path: {self.run_name!r}")
         if sampler_name(self.curriculum) not in TRAINING_CURRICULA:
             raise HaclError(f"curriculum '{sampler_name(self.curriculum)}' cannot train a policy")
         if self.iterations < 1 or self.save_interval < 1:
