@@ -46,7 +46,7 @@ class RangeExpansion:
         self.half_width = grid.initial.copy()
         self._sums = np.zeros((3, 2))  # per axis: summed r_lin, r_ang of frontier episodes
         self._counts = np.zeros(3, dtype=np.int64)
-        self._frontier = grid.frontier_masks(self.half_width)
+        self._set_frontier()
 
     def observe(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> bool:
         """Feed finished episodes; grow the axes whose frontier window succeeded. True if the box grew."""
@@ -66,8 +66,14 @@ class RangeExpansion:
                 self._sums[axis] = 0.0
                 self._counts[axis] = 0
         if grew:
-            self._frontier = self.grid.frontier_masks(self.half_width)
+            self._set_frontier()
         return grew
+
+    def _set_frontier(self) -> None:
+        """Recompute the frontier masks of the current box (only when it changes: samplers read them per draw)."""
+        self._frontier = self.grid.frontier_masks(self.half_width)
+        self.open_frontier = self.grid.open_frontier(self.half_width)
+        """Cells on the edge of an axis that can still grow: where eq. 10's next decisions are judged."""
 
     def state_dict(self) -> dict:
         return {
@@ -80,7 +86,7 @@ class RangeExpansion:
         self.half_width = state["half_width"].numpy().astype(np.float64).copy()
         self._sums = state["sums"].numpy().astype(np.float64).copy()
         self._counts = state["counts"].numpy().astype(np.int64).copy()
-        self._frontier = self.grid.frontier_masks(self.half_width)
+        self._set_frontier()
 
 
 class ExpandingCurriculum(Curriculum):

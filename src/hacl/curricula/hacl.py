@@ -237,7 +237,7 @@ class HACL(ExpandingCurriculum):
         return self.sampler.weights
 
     def probabilities(self) -> np.ndarray:
-        return self.sampler.probabilities(self.volume(), self.grid.open_frontier(self.half_width))
+        return self.sampler.probabilities(self.volume(), self.expansion.open_frontier)
 
     def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         active = self.active
@@ -274,7 +274,7 @@ class HACL(ExpandingCurriculum):
             "predictor_loss": self.predictor.last_loss,
         }
         if self.twin is not None:
-            q = self.twin.probabilities(volume, self.grid.open_frontier(self.half_width))
+            q = self.twin.probabilities(volume, self.expansion.open_frontier)
             support = p > 0
             out["kl_compare_predictor"] = float(np.sum(p[support] * np.log(p[support] / q[support])))
         return out
