@@ -9,6 +9,7 @@ from hacl.envs.model import build_model
 from hacl.errors import HaclError
 from hacl.robots import JOINTS_PER_LEG, LEGS, ROBOTS, get_robot
 from hacl.robots.build import robot_spec
+from hacl.robots.spec import Inertial
 
 NAMES = sorted(ROBOTS)
 
@@ -26,6 +27,56 @@ def test_model_matches_the_parameter_file(name):
     np.testing.assert_allclose(model.actuator_forcerange[:, 1], robot.torque_limits)
     np.testing.assert_allclose(model.actuator_forcerange[:, 0], -np.asarray(robot.torque_limits))
     assert [model.actuator(i).trnid[0] for i in range(12)] == list(range(1, 13))  # actuator k drives joint k
+
+
+def _inertia_tensor(model, body):
+    rotation = np.zeros(9)
+    mujoco.mju_quat2Mat(rotation, model.body_iquat[body])
+    rotation = rotation.reshape(3, 3)
+    return rotation @ np.diag(model.body_inertia[body]) @ rotation.T
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_left_legs_are_the_mirror_images_of_the_right_legs(name):
+    """The robot files give the right legs; the compiled left legs are their reflections y -> -y."""
+    model = robot_spec(ROBOTS[name]).compile()
+    mirror = np.diag([1.0, -1.0, 1.0])
+    for right, left in (("FR", "FL"), ("RR", "RL")):
+        for part in JOINTS_PER_LEG:
+            rb, lb = model.body(f"{right}_{part}").id, model.body(f"{left}_{part}").id
+            np.testing.assert_allclose(model.body_pos[lb], mirror @ model.body_pos[rb], atol=1e-12)
+            np.testing.assert_allclose(model.body_ipos[lb], mirror @ model.body_ipos[rb], atol=1e-12)
+            assert model.body_mass[lb] == model.body_mass[rb]
+            np.testing.assert_allclose(
+                _inertia_tensor(model, lb), mirror @ _inertia_tensor(model, rb) @ mirror, rtol=1e-6, atol=1e-12
+            )
+    np.testing.assert_array_equal(
+        model.jnt_range[1:].reshape(4, 3, 2)[[0, 2]], model.jnt_range[1:].reshape(4, 3, 2)[[1, 3]]
+    )
+
+
+@pytest.mark.parametrize("axis", ["x", "y"])
+def test_a_mirrored_inertial_is_the_reflected_tensor(axis):
+    """Inertial.mirrored on both inertia forms equals M I M of the original's tensor."""
+    m = np.eye(3)
+    m["xy".index(axis), "xy".index(axis)] = -1.0
+    principal = Inertial(mass=1.0, com=(0.1, 0.2, 0.3), diaginertia=(3.0, 2.0, 1.0), inertia_quat=(0.8, 0.2, 0.5, 0.26))
+    full = Inertial(mass=1.0, com=(0.1, 0.2, 0.3), fullinertia=(3.0, 2.0, 1.5, 0.1, -0.2, 0.3))
+
+    def tensor(inertial):
+        if inertial.fullinertia is not None:
+            ixx, iyy, izz, ixy, ixz, iyz = inertial.fullinertia
+            return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        quat = np.asarray(inertial.inertia_quat) / np.linalg.norm(inertial.inertia_quat)
+        rotation = np.zeros(9)
+        mujoco.mju_quat2Mat(rotation, quat)
+        rotation = rotation.reshape(3, 3)
+        return rotation @ np.diag(inertial.diaginertia) @ rotation.T
+
+    for inertial in (principal, full):
+        mirrored = inertial.mirrored(axis)
+        np.testing.assert_allclose(tensor(mirrored), m @ tensor(inertial) @ m, atol=1e-12)
+        np.testing.assert_allclose(mirrored.com, m @ np.asarray(inertial.com))
 
 
 def _standing_model(name, z_offset=0.0):

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from hacl.errors import HaclError
-from hacl.robots.spec import JOINTS_PER_LEG, LEGS, Inertial, RobotSpec
+from hacl.robots.spec import JOINTS_PER_LEG, LEGS, Inertial, RobotSpec, joint_name
 
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 0, 1  # robot geoms touch the world, never each other
 SENSOR_MARGIN = 0.01  # touch sites are this much larger than the geoms they watch (m)
@@ -65,9 +65,9 @@ def add_robot(spec: mujoco.MjSpec, robot: RobotSpec, foot_friction: float = 1.0,
         _set_inertial(thigh, leg.thigh)
         calf = thigh.add_body(name=f"{leg_name}_calf", pos=leg.calf_pos)
         _set_inertial(calf, leg.calf)
-        for body, joint in zip((hip, thigh, calf), leg.joints, strict=True):
+        for body, part, joint in zip((hip, thigh, calf), JOINTS_PER_LEG, leg.joints, strict=True):
             body.add_joint(
-                name=joint.name,
+                name=joint_name(leg_name, part),
                 type=mujoco.mjtJoint.mjJNT_HINGE,
                 axis=joint.axis,
                 range=joint.range,
@@ -150,7 +150,7 @@ def instrument(spec: mujoco.MjSpec, robot: RobotSpec, trunk_box: tuple[float, fl
         )
     for leg_name, leg in zip(LEGS, robot.legs, strict=True):
         for part, joint in zip(JOINTS_PER_LEG, leg.joints, strict=True):
-            actuator = spec.add_actuator(name=f"{leg_name}_{part}", target=joint.name)
+            actuator = spec.add_actuator(name=f"{leg_name}_{part}", target=joint_name(leg_name, part))
             actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
             actuator.set_to_position(kp=robot.kp, kv=robot.kd)
             actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE

@@ -7,9 +7,71 @@ rear thighs sag onto the floor under soft gains); kp 35 rather than the kp 20 of
 unitree_rl_gym because under kp 20 the trunk sags to 83 % of the pose's height in MuJoCo; the standing
 height is the geometric trunk height of that pose on flat ground; the collision capsule radii of the
 thigh and calf are this project's primitives (the sources use meshes or several small capsules).
+
+Legs as data: the front-right leg is written out, the rear-right one differs by its hip (origin and
+link mirrored front to back, as in the sources), and the left legs are their mirror images. The
+sources give every calf the right calf's COM (y +0.98 mm on both sides); the mirror puts the left
+calves' at -0.98 mm.
 """
 
-from hacl.robots.spec import Inertial, JointSpec, LegSpec, RobotSpec
+from dataclasses import replace
+
+from hacl.robots.spec import Inertial, JointSpec, LegSpec, RobotSpec, mirrored_legs
+
+HIP_JOINT = JointSpec(
+    axis=(1.0, 0.0, 0.0),
+    range=(-0.863, 0.863),
+    torque_limit=23.7,
+    velocity_limit=30.1,
+    damping=1.0,
+    armature=0.01,
+    frictionloss=0.2,
+)
+THIGH_JOINT = JointSpec(
+    axis=(0.0, 1.0, 0.0),
+    range=(-0.686, 4.501),
+    torque_limit=23.7,
+    velocity_limit=30.1,
+    damping=2.0,
+    armature=0.01,
+    frictionloss=0.2,
+)
+CALF_JOINT = JointSpec(
+    axis=(0.0, 1.0, 0.0),
+    range=(-2.818, -0.888),
+    torque_limit=35.55,
+    velocity_limit=20.06,
+    damping=2.0,
+    armature=0.01,
+    frictionloss=0.2,
+)
+
+FRONT_RIGHT = LegSpec(
+    hip_pos=(0.1881, -0.04675, 0.0),
+    thigh_pos=(0.0, -0.08, 0.0),
+    calf_pos=(0.0, 0.0, -0.213),
+    foot_pos=(0.0, 0.0, -0.213),
+    hip=Inertial(
+        mass=0.68,
+        com=(-0.0049166, 0.00762615, -8.865e-05),
+        diaginertia=(0.000734064, 0.000468438, 0.000398719),
+        inertia_quat=(0.507341, 0.514169, 0.495027, 0.482891),
+    ),
+    thigh=Inertial(
+        mass=1.009,
+        com=(-0.00304722, 0.019315, -0.0305004),
+        diaginertia=(0.00478717, 0.00460903, 0.000709268),
+        inertia_quat=(0.65243, -0.0272313, 0.0775126, 0.753383),
+    ),
+    calf=Inertial(
+        mass=0.195862,
+        com=(0.00429862, 0.000976676, -0.146197),
+        diaginertia=(0.00149767, 0.00148468, 3.58427e-05),
+        inertia_quat=(0.691246, 0.00357467, 0.00511118, 0.722592),
+    ),
+    joints=(HIP_JOINT, THIGH_JOINT, CALF_JOINT),
+)
+REAR_RIGHT = replace(FRONT_RIGHT, hip_pos=(-0.1881, -0.04675, 0.0), hip=FRONT_RIGHT.hip.mirrored("x"))
 
 GO1 = RobotSpec(
     name="go1",
@@ -20,232 +82,7 @@ GO1 = RobotSpec(
         inertia_quat=(-0.00342088, 0.705204, 0.000106698, 0.708996),
     ),
     trunk_box=(0.1881, 0.04675, 0.057),
-    legs=(
-        LegSpec(  # FR
-            hip_pos=(0.1881, -0.04675, 0.0),
-            thigh_pos=(0.0, -0.08, 0.0),
-            calf_pos=(0.0, 0.0, -0.213),
-            foot_pos=(0.0, 0.0, -0.213),
-            hip=Inertial(
-                mass=0.68,
-                com=(-0.0049166, 0.00762615, -8.865e-05),
-                diaginertia=(0.000734064, 0.000468438, 0.000398719),
-                inertia_quat=(0.507341, 0.514169, 0.495027, 0.482891),
-            ),
-            thigh=Inertial(
-                mass=1.009,
-                com=(-0.00304722, 0.019315, -0.0305004),
-                diaginertia=(0.00478717, 0.00460903, 0.000709268),
-                inertia_quat=(0.65243, -0.0272313, 0.0775126, 0.753383),
-            ),
-            calf=Inertial(
-                mass=0.195862,
-                com=(0.00429862, 0.000976676, -0.146197),
-                diaginertia=(0.00149767, 0.00148468, 3.58427e-05),
-                inertia_quat=(0.691246, 0.00357467, 0.00511118, 0.722592),
-            ),
-            joints=(
-                JointSpec(
-                    "FR_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-0.863, 0.863),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=1.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FR_thigh_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-0.686, 4.501),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FR_calf_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-2.818, -0.888),
-                    torque_limit=35.55,
-                    velocity_limit=20.06,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-        LegSpec(  # FL
-            hip_pos=(0.1881, 0.04675, 0.0),
-            thigh_pos=(0.0, 0.08, 0.0),
-            calf_pos=(0.0, 0.0, -0.213),
-            foot_pos=(0.0, 0.0, -0.213),
-            hip=Inertial(
-                mass=0.68,
-                com=(-0.0049166, -0.00762615, -8.865e-05),
-                diaginertia=(0.000734064, 0.000468438, 0.000398719),
-                inertia_quat=(0.482891, 0.495027, 0.514169, 0.507341),
-            ),
-            thigh=Inertial(
-                mass=1.009,
-                com=(-0.00304722, -0.019315, -0.0305004),
-                diaginertia=(0.00478717, 0.00460903, 0.000709268),
-                inertia_quat=(0.753383, 0.0775126, -0.0272313, 0.65243),
-            ),
-            calf=Inertial(
-                mass=0.195862,
-                com=(0.00429862, 0.000976676, -0.146197),
-                diaginertia=(0.00149767, 0.00148468, 3.58427e-05),
-                inertia_quat=(0.691246, 0.00357467, 0.00511118, 0.722592),
-            ),
-            joints=(
-                JointSpec(
-                    "FL_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-0.863, 0.863),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=1.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FL_thigh_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-0.686, 4.501),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FL_calf_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-2.818, -0.888),
-                    torque_limit=35.55,
-                    velocity_limit=20.06,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-        LegSpec(  # RR
-            hip_pos=(-0.1881, -0.04675, 0.0),
-            thigh_pos=(0.0, -0.08, 0.0),
-            calf_pos=(0.0, 0.0, -0.213),
-            foot_pos=(0.0, 0.0, -0.213),
-            hip=Inertial(
-                mass=0.68,
-                com=(0.0049166, 0.00762615, -8.865e-05),
-                diaginertia=(0.000734064, 0.000468438, 0.000398719),
-                inertia_quat=(0.495027, 0.482891, 0.507341, 0.514169),
-            ),
-            thigh=Inertial(
-                mass=1.009,
-                com=(-0.00304722, 0.019315, -0.0305004),
-                diaginertia=(0.00478717, 0.00460903, 0.000709268),
-                inertia_quat=(0.65243, -0.0272313, 0.0775126, 0.753383),
-            ),
-            calf=Inertial(
-                mass=0.195862,
-                com=(0.00429862, 0.000976676, -0.146197),
-                diaginertia=(0.00149767, 0.00148468, 3.58427e-05),
-                inertia_quat=(0.691246, 0.00357467, 0.00511118, 0.722592),
-            ),
-            joints=(
-                JointSpec(
-                    "RR_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-0.863, 0.863),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=1.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RR_thigh_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-0.686, 4.501),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RR_calf_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-2.818, -0.888),
-                    torque_limit=35.55,
-                    velocity_limit=20.06,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-        LegSpec(  # RL
-            hip_pos=(-0.1881, 0.04675, 0.0),
-            thigh_pos=(0.0, 0.08, 0.0),
-            calf_pos=(0.0, 0.0, -0.213),
-            foot_pos=(0.0, 0.0, -0.213),
-            hip=Inertial(
-                mass=0.68,
-                com=(0.0049166, -0.00762615, -8.865e-05),
-                diaginertia=(0.000734064, 0.000468438, 0.000398719),
-                inertia_quat=(0.514169, 0.507341, 0.482891, 0.495027),
-            ),
-            thigh=Inertial(
-                mass=1.009,
-                com=(-0.00304722, -0.019315, -0.0305004),
-                diaginertia=(0.00478717, 0.00460903, 0.000709268),
-                inertia_quat=(0.753383, 0.0775126, -0.0272313, 0.65243),
-            ),
-            calf=Inertial(
-                mass=0.195862,
-                com=(0.00429862, 0.000976676, -0.146197),
-                diaginertia=(0.00149767, 0.00148468, 3.58427e-05),
-                inertia_quat=(0.691246, 0.00357467, 0.00511118, 0.722592),
-            ),
-            joints=(
-                JointSpec(
-                    "RL_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-0.863, 0.863),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=1.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RL_thigh_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-0.686, 4.501),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RL_calf_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-2.818, -0.888),
-                    torque_limit=35.55,
-                    velocity_limit=20.06,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-    ),
+    legs=mirrored_legs(FRONT_RIGHT, REAR_RIGHT),
     foot_radius=0.023,
     thigh_radius=0.02,
     calf_radius=0.012,

@@ -7,9 +7,76 @@ rear thighs sag onto the floor under soft gains); kp 50 rather than the kp 20 of
 unitree_rl_gym because under kp 20 the trunk sags to 77 % of the pose's height in MuJoCo; the standing
 height is the geometric trunk height of that pose on flat ground; the collision capsule radii of the
 thigh and calf are this project's primitives (the sources use meshes or several small capsules).
+
+Legs as data: the front-right leg is written out, the rear-right one differs by its hip (origin and
+link mirrored front to back, as in the sources) and its thigh joint's range, and the left legs are
+their mirror images.
 """
 
-from hacl.robots.spec import Inertial, JointSpec, LegSpec, RobotSpec
+from dataclasses import replace
+
+from hacl.robots.spec import Inertial, JointSpec, LegSpec, RobotSpec, mirrored_legs
+
+HIP_JOINT = JointSpec(
+    axis=(1.0, 0.0, 0.0),
+    range=(-1.0472, 1.0472),
+    torque_limit=23.7,
+    velocity_limit=30.1,
+    damping=2.0,
+    armature=0.01,
+    frictionloss=0.2,
+)
+THIGH_JOINT = JointSpec(
+    axis=(0.0, 1.0, 0.0),
+    range=(-1.5708, 3.4907),
+    torque_limit=23.7,
+    velocity_limit=30.1,
+    damping=2.0,
+    armature=0.01,
+    frictionloss=0.2,
+)
+CALF_JOINT = JointSpec(
+    axis=(0.0, 1.0, 0.0),
+    range=(-2.7227, -0.83776),
+    torque_limit=45.43,
+    velocity_limit=15.7,
+    damping=2.0,
+    armature=0.01,
+    frictionloss=0.2,
+)
+REAR_THIGH_JOINT = replace(THIGH_JOINT, range=(-0.5236, 4.5379))
+
+FRONT_RIGHT = LegSpec(
+    hip_pos=(0.1934, -0.0465, 0.0),
+    thigh_pos=(0.0, -0.0955, 0.0),
+    calf_pos=(0.0, 0.0, -0.213),
+    foot_pos=(-0.002, 0.0, -0.213),
+    hip=Inertial(
+        mass=0.678,
+        com=(-0.0054, -0.00194, -0.000105),
+        diaginertia=(0.00088403, 0.000596003, 0.000479967),
+        inertia_quat=(0.498237, 0.505462, 0.499245, 0.497014),
+    ),
+    thigh=Inertial(
+        mass=1.152,
+        com=(-0.00374, 0.0223, -0.0327),
+        diaginertia=(0.00594973, 0.00584149, 0.000878787),
+        inertia_quat=(0.551623, -0.0200632, 0.0847635, 0.829533),
+    ),
+    calf=Inertial(
+        mass=0.241352,
+        com=(0.00629595, 0.000622121, -0.141417),
+        diaginertia=(0.0014901, 0.00146356, 5.31397e-05),
+        inertia_quat=(0.703508, -0.00450087, 0.00154099, 0.710672),
+    ),
+    joints=(HIP_JOINT, THIGH_JOINT, CALF_JOINT),
+)
+REAR_RIGHT = replace(
+    FRONT_RIGHT,
+    hip_pos=(-0.1934, -0.0465, 0.0),
+    hip=FRONT_RIGHT.hip.mirrored("x"),
+    joints=(HIP_JOINT, REAR_THIGH_JOINT, CALF_JOINT),
+)
 
 GO2 = RobotSpec(
     name="go2",
@@ -20,232 +87,7 @@ GO2 = RobotSpec(
         inertia_quat=(-0.000543471, 0.713435, -0.00173769, 0.700719),
     ),
     trunk_box=(0.1881, 0.04675, 0.057),
-    legs=(
-        LegSpec(  # FR
-            hip_pos=(0.1934, -0.0465, 0.0),
-            thigh_pos=(0.0, -0.0955, 0.0),
-            calf_pos=(0.0, 0.0, -0.213),
-            foot_pos=(-0.002, 0.0, -0.213),
-            hip=Inertial(
-                mass=0.678,
-                com=(-0.0054, -0.00194, -0.000105),
-                diaginertia=(0.00088403, 0.000596003, 0.000479967),
-                inertia_quat=(0.498237, 0.505462, 0.499245, 0.497014),
-            ),
-            thigh=Inertial(
-                mass=1.152,
-                com=(-0.00374, 0.0223, -0.0327),
-                diaginertia=(0.00594973, 0.00584149, 0.000878787),
-                inertia_quat=(0.551623, -0.0200632, 0.0847635, 0.829533),
-            ),
-            calf=Inertial(
-                mass=0.241352,
-                com=(0.00629595, 0.000622121, -0.141417),
-                diaginertia=(0.0014901, 0.00146356, 5.31397e-05),
-                inertia_quat=(0.703508, -0.00450087, 0.00154099, 0.710672),
-            ),
-            joints=(
-                JointSpec(
-                    "FR_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-1.0472, 1.0472),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FR_thigh_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-1.5708, 3.4907),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FR_calf_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-2.7227, -0.83776),
-                    torque_limit=45.43,
-                    velocity_limit=15.7,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-        LegSpec(  # FL
-            hip_pos=(0.1934, 0.0465, 0.0),
-            thigh_pos=(0.0, 0.0955, 0.0),
-            calf_pos=(0.0, 0.0, -0.213),
-            foot_pos=(-0.002, 0.0, -0.213),
-            hip=Inertial(
-                mass=0.678,
-                com=(-0.0054, 0.00194, -0.000105),
-                diaginertia=(0.00088403, 0.000596003, 0.000479967),
-                inertia_quat=(0.497014, 0.499245, 0.505462, 0.498237),
-            ),
-            thigh=Inertial(
-                mass=1.152,
-                com=(-0.00374, -0.0223, -0.0327),
-                diaginertia=(0.00594973, 0.00584149, 0.000878787),
-                inertia_quat=(0.829533, 0.0847635, -0.0200632, 0.551623),
-            ),
-            calf=Inertial(
-                mass=0.241352,
-                com=(0.00629595, -0.000622121, -0.141417),
-                diaginertia=(0.0014901, 0.00146356, 5.31397e-05),
-                inertia_quat=(0.710672, 0.00154099, -0.00450087, 0.703508),
-            ),
-            joints=(
-                JointSpec(
-                    "FL_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-1.0472, 1.0472),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FL_thigh_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-1.5708, 3.4907),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FL_calf_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-2.7227, -0.83776),
-                    torque_limit=45.43,
-                    velocity_limit=15.7,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-        LegSpec(  # RR
-            hip_pos=(-0.1934, -0.0465, 0.0),
-            thigh_pos=(0.0, -0.0955, 0.0),
-            calf_pos=(0.0, 0.0, -0.213),
-            foot_pos=(-0.002, 0.0, -0.213),
-            hip=Inertial(
-                mass=0.678,
-                com=(0.0054, -0.00194, -0.000105),
-                diaginertia=(0.00088403, 0.000596003, 0.000479967),
-                inertia_quat=(0.499245, 0.497014, 0.498237, 0.505462),
-            ),
-            thigh=Inertial(
-                mass=1.152,
-                com=(-0.00374, 0.0223, -0.0327),
-                diaginertia=(0.00594973, 0.00584149, 0.000878787),
-                inertia_quat=(0.551623, -0.0200632, 0.0847635, 0.829533),
-            ),
-            calf=Inertial(
-                mass=0.241352,
-                com=(0.00629595, 0.000622121, -0.141417),
-                diaginertia=(0.0014901, 0.00146356, 5.31397e-05),
-                inertia_quat=(0.703508, -0.00450087, 0.00154099, 0.710672),
-            ),
-            joints=(
-                JointSpec(
-                    "RR_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-1.0472, 1.0472),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RR_thigh_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-0.5236, 4.5379),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RR_calf_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-2.7227, -0.83776),
-                    torque_limit=45.43,
-                    velocity_limit=15.7,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-        LegSpec(  # RL
-            hip_pos=(-0.1934, 0.0465, 0.0),
-            thigh_pos=(0.0, 0.0955, 0.0),
-            calf_pos=(0.0, 0.0, -0.213),
-            foot_pos=(-0.002, 0.0, -0.213),
-            hip=Inertial(
-                mass=0.678,
-                com=(0.0054, 0.00194, -0.000105),
-                diaginertia=(0.00088403, 0.000596003, 0.000479967),
-                inertia_quat=(0.505462, 0.498237, 0.497014, 0.499245),
-            ),
-            thigh=Inertial(
-                mass=1.152,
-                com=(-0.00374, -0.0223, -0.0327),
-                diaginertia=(0.00594973, 0.00584149, 0.000878787),
-                inertia_quat=(0.829533, 0.0847635, -0.0200632, 0.551623),
-            ),
-            calf=Inertial(
-                mass=0.241352,
-                com=(0.00629595, -0.000622121, -0.141417),
-                diaginertia=(0.0014901, 0.00146356, 5.31397e-05),
-                inertia_quat=(0.710672, 0.00154099, -0.00450087, 0.703508),
-            ),
-            joints=(
-                JointSpec(
-                    "RL_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-1.0472, 1.0472),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RL_thigh_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-0.5236, 4.5379),
-                    torque_limit=23.7,
-                    velocity_limit=30.1,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RL_calf_joint",
-                    axis=(0.0, 1.0, 0.0),
-                    range=(-2.7227, -0.83776),
-                    torque_limit=45.43,
-                    velocity_limit=15.7,
-                    damping=2.0,
-                    armature=0.01,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-    ),
+    legs=mirrored_legs(FRONT_RIGHT, REAR_RIGHT),
     foot_radius=0.022,
     thigh_radius=0.02,
     calf_radius=0.012,

@@ -7,9 +7,66 @@ where the sources disagree: the pose is the rapid-locomotion one (under kp 20 th
 of the pose's geometric height); the standing height is the geometric trunk height of that pose on flat
 ground; the collision capsule radii of the thigh and calf are this project's primitives (the sources use
 meshes or several small capsules).
+
+Legs as data: the front-right leg is written out, the rear-right one differs by its hip origin only
+(the sources use one hip link front and rear), and the left legs are their mirror images.
 """
 
-from hacl.robots.spec import Inertial, JointSpec, LegSpec, RobotSpec
+from dataclasses import replace
+
+from hacl.robots.spec import Inertial, JointSpec, LegSpec, RobotSpec, mirrored_legs
+
+HIP_JOINT = JointSpec(
+    axis=(1.0, 0.0, 0.0),
+    range=(-1.6, 1.6),
+    torque_limit=17.0,
+    velocity_limit=40.0,
+    damping=0.01,
+    armature=0.002268,
+    frictionloss=0.2,
+)
+THIGH_JOINT = JointSpec(
+    axis=(0.0, -1.0, 0.0),
+    range=(-2.6, 2.6),
+    torque_limit=17.0,
+    velocity_limit=40.0,
+    damping=0.01,
+    armature=0.002268,
+    frictionloss=0.2,
+)
+CALF_JOINT = JointSpec(
+    axis=(0.0, -1.0, 0.0),
+    range=(-2.6, 2.6),
+    torque_limit=26.0,
+    velocity_limit=26.0,
+    damping=0.01,
+    armature=0.005484,
+    frictionloss=0.2,
+)
+
+FRONT_RIGHT = LegSpec(
+    hip_pos=(0.19, -0.049, 0.0),
+    thigh_pos=(0.0, -0.062, 0.0),
+    calf_pos=(0.0, 0.0, -0.209),
+    foot_pos=(0.0, 0.0, -0.19),
+    hip=Inertial(
+        mass=0.54,
+        com=(0.0, -0.036, 0.0),
+        fullinertia=(0.000381, 0.00056, 0.000444, -5.8e-05, 4.5e-07, -9.5e-07),
+    ),
+    thigh=Inertial(
+        mass=0.634,
+        com=(0.0, 0.016, -0.02),
+        fullinertia=(0.001983, 0.002103, 0.000408, -0.000245, -1.3e-05, 1.5e-06),
+    ),
+    calf=Inertial(
+        mass=0.064,
+        com=(0.0, 0.0, -0.061),
+        fullinertia=(0.000245, 0.000248, 6e-06, 0.0, 0.0, 0.0),
+    ),
+    joints=(HIP_JOINT, THIGH_JOINT, CALF_JOINT),
+)
+REAR_RIGHT = replace(FRONT_RIGHT, hip_pos=(-0.19, -0.049, 0.0))
 
 MINI_CHEETAH = RobotSpec(
     name="mini_cheetah",
@@ -20,204 +77,7 @@ MINI_CHEETAH = RobotSpec(
         inertia_quat=(1.0, 0.0, 0.0, 0.0),
     ),
     trunk_box=(0.19, 0.049, 0.05),
-    legs=(
-        LegSpec(  # FR
-            hip_pos=(0.19, -0.049, 0.0),
-            thigh_pos=(0.0, -0.062, 0.0),
-            calf_pos=(0.0, 0.0, -0.209),
-            foot_pos=(0.0, 0.0, -0.19),
-            hip=Inertial(
-                mass=0.54,
-                com=(0.0, -0.036, 0.0),
-                fullinertia=(0.000381, 0.00056, 0.000444, -5.8e-05, 4.5e-07, -9.5e-07),
-            ),
-            thigh=Inertial(
-                mass=0.634,
-                com=(0.0, 0.016, -0.02),
-                fullinertia=(0.001983, 0.002103, 0.000408, -0.000245, -1.3e-05, 1.5e-06),
-            ),
-            calf=Inertial(mass=0.064, com=(0.0, 0.0, -0.061), fullinertia=(0.000245, 0.000248, 6e-06, 0.0, 0.0, 0.0)),
-            joints=(
-                JointSpec(
-                    "FR_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-1.6, 1.6),
-                    torque_limit=17.0,
-                    velocity_limit=40.0,
-                    damping=0.01,
-                    armature=0.002268,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FR_thigh_joint",
-                    axis=(0.0, -1.0, 0.0),
-                    range=(-2.6, 2.6),
-                    torque_limit=17.0,
-                    velocity_limit=40.0,
-                    damping=0.01,
-                    armature=0.002268,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FR_calf_joint",
-                    axis=(0.0, -1.0, 0.0),
-                    range=(-2.6, 2.6),
-                    torque_limit=26.0,
-                    velocity_limit=26.0,
-                    damping=0.01,
-                    armature=0.005484,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-        LegSpec(  # FL
-            hip_pos=(0.19, 0.049, 0.0),
-            thigh_pos=(0.0, 0.062, 0.0),
-            calf_pos=(0.0, 0.0, -0.209),
-            foot_pos=(0.0, 0.0, -0.19),
-            hip=Inertial(
-                mass=0.54,
-                com=(0.0, 0.036, 0.0),
-                fullinertia=(0.000381, 0.00056, 0.000444, 5.8e-05, 4.5e-07, 9.5e-07),
-            ),
-            thigh=Inertial(
-                mass=0.634,
-                com=(0.0, -0.016, -0.02),
-                fullinertia=(0.001983, 0.002103, 0.000408, 0.000245, -1.3e-05, -1.5e-06),
-            ),
-            calf=Inertial(mass=0.064, com=(0.0, 0.0, -0.061), fullinertia=(0.000245, 0.000248, 6e-06, 0.0, 0.0, 0.0)),
-            joints=(
-                JointSpec(
-                    "FL_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-1.6, 1.6),
-                    torque_limit=17.0,
-                    velocity_limit=40.0,
-                    damping=0.01,
-                    armature=0.002268,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FL_thigh_joint",
-                    axis=(0.0, -1.0, 0.0),
-                    range=(-2.6, 2.6),
-                    torque_limit=17.0,
-                    velocity_limit=40.0,
-                    damping=0.01,
-                    armature=0.002268,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "FL_calf_joint",
-                    axis=(0.0, -1.0, 0.0),
-                    range=(-2.6, 2.6),
-                    torque_limit=26.0,
-                    velocity_limit=26.0,
-                    damping=0.01,
-                    armature=0.005484,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-        LegSpec(  # RR
-            hip_pos=(-0.19, -0.049, 0.0),
-            thigh_pos=(0.0, -0.062, 0.0),
-            calf_pos=(0.0, 0.0, -0.209),
-            foot_pos=(0.0, 0.0, -0.19),
-            hip=Inertial(
-                mass=0.54,
-                com=(0.0, -0.036, 0.0),
-                fullinertia=(0.000381, 0.00056, 0.000444, -5.8e-05, 4.5e-07, -9.5e-07),
-            ),
-            thigh=Inertial(
-                mass=0.634,
-                com=(0.0, 0.016, -0.02),
-                fullinertia=(0.001983, 0.002103, 0.000408, -0.000245, -1.3e-05, 1.5e-06),
-            ),
-            calf=Inertial(mass=0.064, com=(0.0, 0.0, -0.061), fullinertia=(0.000245, 0.000248, 6e-06, 0.0, 0.0, 0.0)),
-            joints=(
-                JointSpec(
-                    "RR_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-1.6, 1.6),
-                    torque_limit=17.0,
-                    velocity_limit=40.0,
-                    damping=0.01,
-                    armature=0.002268,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RR_thigh_joint",
-                    axis=(0.0, -1.0, 0.0),
-                    range=(-2.6, 2.6),
-                    torque_limit=17.0,
-                    velocity_limit=40.0,
-                    damping=0.01,
-                    armature=0.002268,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RR_calf_joint",
-                    axis=(0.0, -1.0, 0.0),
-                    range=(-2.6, 2.6),
-                    torque_limit=26.0,
-                    velocity_limit=26.0,
-                    damping=0.01,
-                    armature=0.005484,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-        LegSpec(  # RL
-            hip_pos=(-0.19, 0.049, 0.0),
-            thigh_pos=(0.0, 0.062, 0.0),
-            calf_pos=(0.0, 0.0, -0.209),
-            foot_pos=(0.0, 0.0, -0.19),
-            hip=Inertial(
-                mass=0.54,
-                com=(0.0, 0.036, 0.0),
-                fullinertia=(0.000381, 0.00056, 0.000444, 5.8e-05, 4.5e-07, 9.5e-07),
-            ),
-            thigh=Inertial(
-                mass=0.634,
-                com=(0.0, -0.016, -0.02),
-                fullinertia=(0.001983, 0.002103, 0.000408, 0.000245, -1.3e-05, -1.5e-06),
-            ),
-            calf=Inertial(mass=0.064, com=(0.0, 0.0, -0.061), fullinertia=(0.000245, 0.000248, 6e-06, 0.0, 0.0, 0.0)),
-            joints=(
-                JointSpec(
-                    "RL_hip_joint",
-                    axis=(1.0, 0.0, 0.0),
-                    range=(-1.6, 1.6),
-                    torque_limit=17.0,
-                    velocity_limit=40.0,
-                    damping=0.01,
-                    armature=0.002268,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RL_thigh_joint",
-                    axis=(0.0, -1.0, 0.0),
-                    range=(-2.6, 2.6),
-                    torque_limit=17.0,
-                    velocity_limit=40.0,
-                    damping=0.01,
-                    armature=0.002268,
-                    frictionloss=0.2,
-                ),
-                JointSpec(
-                    "RL_calf_joint",
-                    axis=(0.0, -1.0, 0.0),
-                    range=(-2.6, 2.6),
-                    torque_limit=26.0,
-                    velocity_limit=26.0,
-                    damping=0.01,
-                    armature=0.005484,
-                    frictionloss=0.2,
-                ),
-            ),
-        ),
-    ),
+    legs=mirrored_legs(FRONT_RIGHT, REAR_RIGHT),
     foot_radius=0.02,
     thigh_radius=0.015,
     calf_radius=0.01,

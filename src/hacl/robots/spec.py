@@ -8,7 +8,8 @@ hip (abduction), thigh, calf, so the 12 actuated joints are in that order everyw
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Literal
 
 LEGS = ("FR", "FL", "RR", "RL")
 JOINTS_PER_LEG = ("hip", "thigh", "calf")
@@ -16,6 +17,20 @@ NUM_JOINTS = len(LEGS) * len(JOINTS_PER_LEG)
 """Actuated joints: the action size and the joint blocks of every observation."""
 
 Vec3 = tuple[float, float, float]
+
+
+def joint_name(leg: str, part: str) -> str:
+    """The MuJoCo name of a leg's joint: FR_hip_joint ... RL_calf_joint (the Unitree and menagerie names)."""
+    return f"{leg}_{part}_joint"
+
+
+Axis = Literal["x", "y"]
+_AXIS_INDEX = {"x": 0, "y": 1}
+
+
+def _mirror_vec(v: Vec3, axis: Axis) -> Vec3:
+    k = _AXIS_INDEX[axis]
+    return tuple(-c if i == k else c for i, c in enumerate(v))  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -29,10 +44,28 @@ class Inertial:
     fullinertia: tuple[float, float, float, float, float, float] | None = None
     """(ixx, iyy, izz, ixy, ixz, iyz) about the COM, used when diaginertia is None."""
 
+    def mirrored(self, axis: Axis) -> Inertial:
+        """The mirror image through the plane normal to ``axis`` (y: right <-> left, x: front <-> rear).
+
+        A reflection M keeps the mass and the principal moments and maps the inertia tensor to M I M:
+        the products of inertia that involve the mirrored axis change sign, and the principal frame's
+        quaternion keeps its w and its ``axis`` component while the other two change sign.
+        """
+        k = _AXIS_INDEX[axis]
+        quat = self.inertia_quat
+        if quat is not None:
+            quat = (quat[0], *(c if i == k else -c for i, c in enumerate(quat[1:])))
+        full = self.fullinertia
+        if full is not None:
+            ixy, ixz, iyz = full[3:]
+            full = (*full[:3], -ixy, -ixz if k == 0 else ixz, iyz if k == 0 else -iyz)
+        return replace(self, com=_mirror_vec(self.com, axis), inertia_quat=quat, fullinertia=full)
+
 
 @dataclass(frozen=True)
 class JointSpec:
-    name: str
+    """One joint type (hip, thigh or calf), shared by the legs that have it; named by ``joint_name``."""
+
     axis: Vec3
     range: tuple[float, float]
     torque_limit: float
@@ -57,6 +90,24 @@ class LegSpec:
     calf: Inertial
     joints: tuple[JointSpec, JointSpec, JointSpec]
     """hip, thigh, calf."""
+
+    def mirrored(self) -> LegSpec:
+        """The left leg that is this right leg's mirror image (y -> -y), with the same joint types."""
+        return replace(
+            self,
+            hip_pos=_mirror_vec(self.hip_pos, "y"),
+            thigh_pos=_mirror_vec(self.thigh_pos, "y"),
+            calf_pos=_mirror_vec(self.calf_pos, "y"),
+            foot_pos=_mirror_vec(self.foot_pos, "y"),
+            hip=self.hip.mirrored("y"),
+            thigh=self.thigh.mirrored("y"),
+            calf=self.calf.mirrored("y"),
+        )
+
+
+def mirrored_legs(front_right: LegSpec, rear_right: LegSpec) -> tuple[LegSpec, LegSpec, LegSpec, LegSpec]:
+    """FR, FL, RR, RL from the two right legs: each left leg is the mirror image of its right leg."""
+    return front_right, front_right.mirrored(), rear_right, rear_right.mirrored()
 
 
 @dataclass(frozen=True)
@@ -93,7 +144,7 @@ class RobotSpec:
 
     @property
     def joint_names(self) -> tuple[str, ...]:
-        return tuple(j.name for leg in self.legs for j in leg.joints)
+        return tuple(joint_name(leg, part) for leg in LEGS for part in JOINTS_PER_LEG)
 
     @property
     def torque_limits(self) -> tuple[float, ...]:
