@@ -96,7 +96,8 @@ TRAIN_HELP = """usage: hacl train [--preset {default,cpu}] [--resume RUN] [--cur
 
 Train a policy with PPO and the curriculum in the loop. --preset sets the env count and network
 (default: the paper's 4096 envs and 512-256-128; cpu: 1024 envs and 256-128-64); --resume RUN continues
-the run folder RUN from its last checkpoint (up to --iterations). --curriculum NAME picks the sampler
+the run folder RUN from its last checkpoint (up to --iterations, within --max-minutes of this invocation:
+both may be given again). With --max-minutes the bar shows the time budget. --curriculum NAME picks the sampler
 (default hacl) and --curriculum.OPTION VALUE sets its options (`hacl train --curriculum NAME
 --help-config` lists them). Every other option is a TrainConfig field: see `hacl train --help-config`."""
 
@@ -158,12 +159,30 @@ def _pop_option(args: list[str], flag: str) -> str | None:
     return value
 
 
+def _number_option(args: list[str], flag: str, kind: type[int] | type[float]) -> int | float | None:
+    """A positive number option taken out of ``args`` (None when absent), or one clear error."""
+    value = _pop_option(args, flag)
+    if value is None:
+        return None
+    try:
+        number = kind(value)
+    except ValueError:
+        number = 0
+    if number <= 0:
+        raise HaclError(f"{flag} needs a positive {kind.__name__}, got '{value}'")
+    return number
+
+
+TIME_BAR = "{l_bar}{bar}| {n_fmt}/{total_fmt} s of the --max-minutes budget{postfix}"
+"""The progress bar of a run with a time budget: the budget fills, whatever --iterations says."""
+
+
 def train(args: list[str]) -> None:
     """``hacl train``: parse the preset and resume flags, then the TrainConfig, then run with a progress bar."""
     from tqdm import tqdm
 
     from hacl.training.config import TrainConfig, apply_preset
-    from hacl.training.trainer import resume_training, run_training
+    from hacl.training.trainer import Progress, resume_training, run_training
 
     if "-h" in args or "--help" in args:
         print(TRAIN_HELP)
@@ -173,29 +192,38 @@ def train(args: list[str]) -> None:
     preset = _pop_option(args, "--preset") or "default"
     resume = _pop_option(args, "--resume")
     if resume is not None:
-        iterations = _pop_option(args, "--iterations")
+        iterations = _number_option(args, "--iterations", int)
+        max_minutes = _number_option(args, "--max-minutes", float)
         if args:
-            raise HaclError(f"--resume continues a run with its own config; only --iterations may be given, not {args}")
+            given = " ".join(args)
+            raise HaclError(
+                f"--resume continues a run with its own config; only --iterations and --max-minutes, not {given}"
+            )
         config = None
     else:
         config = _parse(TrainConfig, _curriculum_last(args), apply_preset(TrainConfig(), preset), "hacl train")
     bars: list[tqdm] = []
 
-    def progress(iteration: int, metrics: dict[str, float]) -> None:
+    def progress(step: Progress) -> None:
+        """A bar of the time budget when there is one (so that --iterations 5000 shows no 9-hour ETA), else of
+        the iterations; the iteration, throughput, box and tracking in the postfix."""
         if not bars:  # made at the first iteration, so that input errors print alone
-            total = config.iterations if config is not None else int(iterations or 0)
-            bars.append(tqdm(total=max(total, iteration), initial=iteration - 1, unit="it"))
+            if step.budget_s is not None:
+                bars.append(tqdm(total=round(step.budget_s), unit="s", bar_format=TIME_BAR))
+            else:
+                bars.append(tqdm(total=max(step.until, step.iteration), initial=step.iteration - 1, unit="it"))
         bar = bars[0]
-        bar.n = iteration
+        bar.n = min(round(step.elapsed_s), bar.total) if step.budget_s is not None else step.iteration
         bar.set_postfix(
-            steps_s=f"{metrics['perf/env_steps_per_s']:.0f}",
-            vx_max=f"{metrics['curriculum/vx_max']:.1f}",
-            r_lin=f"{metrics.get('episode/r_lin', float('nan')):.2f}",
+            it=f"{step.iteration}/{step.until}",
+            steps_s=f"{step.metrics['perf/env_steps_per_s']:.0f}",
+            vx_max=f"{step.metrics['curriculum/vx_max']:.1f}",
+            r_lin=f"{step.metrics.get('episode/r_lin', float('nan')):.2f}",
         )
         bar.refresh()
 
     if resume is not None:
-        run_dir = resume_training(Path(resume), int(iterations) if iterations else None, progress)
+        run_dir = resume_training(Path(resume), iterations, progress, max_minutes)
     else:
         run_dir = run_training(config, progress)
     for bar in bars:

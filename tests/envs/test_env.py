@@ -12,7 +12,7 @@ from hacl.curricula.grid import CommandGrid
 from hacl.curricula.uniform import Uniform
 from hacl.envs.config import EnvConfig
 from hacl.envs.locomotion import LocomotionEnv
-from hacl.envs.randomization import PRIVILEGED_PARAMETERS, RandomizationConfig
+from hacl.envs.randomization import COLUMN, GO1_MASS, PRIVILEGED_PARAMETERS, RandomizationConfig, sample_parameters
 from hacl.envs.terrains import TERRAINS, TerrainConfig
 
 QUIET = EnvConfig(num_envs=2, randomization=RandomizationConfig(enabled=False), stagger_episodes=False)
@@ -67,6 +67,19 @@ def test_added_mass_and_motor_strength_reach_the_model():
     kp = env.robot.kp * env.parameters[:, 6] * env.parameters[:, 7]
     np.testing.assert_allclose(env.gainprm[:, 0, 0], kp)
     assert len(set(env.parameters[:, 0])) == 2  # two envs, two frictions
+
+
+def test_the_payload_range_scales_with_the_robots_mass_unless_absolute():
+    """The anchors' -1 .. 3 kg is for the Go1; a robot of half its mass draws -0.5 .. 1.5 kg."""
+    half = GO1_MASS / 2
+    relative = sample_parameters(RandomizationConfig(), 4000, np.random.default_rng(0), robot_mass=half)
+    absolute = sample_parameters(RandomizationConfig(mass_relative=False), 4000, np.random.default_rng(0), half)
+    column = COLUMN["added_mass"]
+    assert -0.5 <= relative[:, column].min() < -0.45 and 1.45 < relative[:, column].max() <= 1.5
+    np.testing.assert_allclose(absolute[:, column], 2 * relative[:, column])
+    mini_cheetah = LocomotionEnv(EnvConfig(robot="mini_cheetah", num_envs=64))
+    scale = mini_cheetah.robot.total_mass / GO1_MASS
+    assert mini_cheetah.parameters[:, column].max() <= 3.0 * scale
 
 
 def test_same_seed_same_observations_and_different_seed_differs():

@@ -105,6 +105,22 @@ def test_robot_stands_in_its_default_pose(name):
 
 
 @pytest.mark.parametrize("name", NAMES)
+def test_every_env_stands_5s_under_zero_action_with_domain_randomisation(name):
+    """Issue 12: payload, COM offset, friction, restitution, motor and gain factors, latency all drawn (no
+    pushes): no env of 64 may end before its 5 s are up (under kp 20 a Mini Cheetah lost 57 of 192)."""
+    from hacl.envs.locomotion import LocomotionEnv
+
+    n = 64
+    env = LocomotionEnv(EnvConfig(robot=name, num_envs=n, stagger_episodes=False, push_interval_s=0.0, seed=1))
+    assert env.parameters[:, 2].max() > 0.8 * 3.0 * ROBOTS[name].total_mass / ROBOTS["go1"].total_mass
+    ended = np.zeros(n, dtype=bool)
+    for _ in range(round(5.0 / env.config.control_dt)):
+        result = env.step(np.zeros((n, 12)))
+        ended |= result.dones & ~result.time_outs
+    assert not ended.any(), f"{ended.sum()} of {n} envs ended"
+
+
+@pytest.mark.parametrize("name", NAMES)
 def test_robot_dropped_from_30cm_settles_without_nan(name):
     model, robot, data = _standing_model(name, z_offset=0.3)
     for _ in range(round(3.0 / model.opt.timestep)):

@@ -63,9 +63,15 @@ def test_run_folder_checkpoints_report_and_resume(tmp_path):
 
 def test_a_time_budget_stops_after_the_iteration_that_exceeds_it_and_checkpoints(tmp_path):
     config = dataclasses.replace(SMALL, iterations=50, max_minutes=1e-6, log_dir=tmp_path, run_name="budget")
-    run_dir = run_training(config)
+    seen = []
+    run_dir = run_training(config, seen.append)
     assert load_checkpoint(run_dir / "checkpoints" / "last.pt")["iteration"] == 1
     assert (run_dir / "report.md").exists()
+    assert [(p.iteration, p.until) for p in seen] == [(1, 50)]  # what the CLI's time-budget bar is drawn from
+    assert seen[0].budget_s == pytest.approx(60e-6) and seen[0].elapsed_s > seen[0].budget_s
+    resume_training(run_dir, progress_fn=seen.append, max_minutes=2e-6)  # a new budget for the new invocation
+    assert load_checkpoint(run_dir / "checkpoints" / "last.pt")["iteration"] == 2
+    assert seen[-1].budget_s == pytest.approx(120e-6)
 
 
 def test_corrupt_and_foreign_checkpoints_are_one_clear_error(tmp_path):
@@ -169,6 +175,8 @@ def test_cli_bad_input_is_one_line_and_writes_nothing(tmp_path):
     (corrupt / "last.pt").write_bytes(b"garbage")
     for args, message in [
         (["--resume", str(tmp_path / "run")], "is not a readable hacl checkpoint"),
+        (["--resume", str(tmp_path / "run"), "--max-minutes", "soon"], "--max-minutes needs a positive float"),
+        (["--resume", str(tmp_path / "run"), "--seed", "3"], "only --iterations and --max-minutes"),
         (["--robot", "go3"], None),
         (["--env.robot", "go3", "--log-dir", str(tmp_path / "new")], "unknown robot 'go3'"),
         (["--env.num-envs", "-5", "--log-dir", str(tmp_path / "new")], "num_envs must be >= 1"),

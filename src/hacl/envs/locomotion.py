@@ -111,7 +111,7 @@ class LocomotionEnv:
         # Buffers.
         self.commands = np.zeros((n, 3))
         self.bins = np.zeros(n, dtype=np.int64)
-        self.parameters = sample_parameters(config.randomization, n, self.rng)
+        self.parameters = sample_parameters(config.randomization, n, self.rng, self.robot.total_mass)
         self.actions = np.zeros((n, NUM_JOINTS))
         self.last_actions = np.zeros((n, NUM_JOINTS))
         self.last_joint_vel = np.zeros((n, NUM_JOINTS))
@@ -151,7 +151,7 @@ class LocomotionEnv:
         self.qvel[ids, :6] = self.rng.uniform(-0.3, 0.3, (m, 6))
         self.ctrl[ids] = self.default_pose
 
-        self.parameters[ids] = sample_parameters(cfg.randomization, m, self.rng)
+        self.parameters[ids] = sample_parameters(cfg.randomization, m, self.rng, self.robot.total_mass)
         self._apply_parameters(ids)
         self.batch.forward(ids)
 

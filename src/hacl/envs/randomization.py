@@ -7,7 +7,7 @@ reaches the physics, and the same values form the privileged observation of the 
 | ---------------- | ---------------------------------------------- | ------------------------------------ |
 | friction         | feet ``geom_friction`` (x terrain factor)      | 0.5 .. 1.25                          |
 | restitution      | feet ``geom_solref`` damping ratio = 1 - e      | 0 .. 0.5                             |
-| added mass       | trunk ``body_mass``                            | -1 .. 3 kg                           |
+| added mass       | trunk ``body_mass``                            | -1 .. 3 kg x robot mass / Go1's      |
 | COM offset       | trunk ``body_ipos``                            | +-0.05 m per axis                    |
 | motor strength   | ``actuator_gainprm`` / ``biasprm`` scale        | 0.9 .. 1.1                           |
 | Kp, Kd factors   | ``actuator_gainprm`` / ``biasprm``             | 0.9 .. 1.1 each                      |
@@ -26,6 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from hacl.errors import HaclError
+from hacl.robots import ROBOTS
+
+GO1_MASS = ROBOTS["go1"].total_mass
+"""The mass the anchors' added-mass range is for (kg)."""
 
 PRIVILEGED_PARAMETERS = (
     "friction",
@@ -51,7 +55,11 @@ class RandomizationConfig:
     friction: tuple[float, float] = (0.5, 1.25)
     restitution: tuple[float, float] = (0.0, 0.5)
     added_mass: tuple[float, float] = (-1.0, 3.0)
-    """kg added to the trunk."""
+    """kg added to the trunk of a robot as heavy as the Go1 (walk-these-ways' range); see mass_relative."""
+    mass_relative: bool = True
+    """Scale added_mass by the robot's total mass over the Go1's (12.74 kg), so that every robot carries
+    the same share of its mass (the Mini Cheetah -0.65 .. 1.94 kg, the Go2 -1.19 .. 3.58 kg); False: the
+    same kg on every robot (the transfer check's 5 kg payload)."""
     com_offset: float = 0.05
     """Largest shift of the trunk's COM per axis (m)."""
     motor_strength: tuple[float, float] = (0.9, 1.1)
@@ -75,8 +83,10 @@ class RandomizationConfig:
             raise HaclError("randomization: need 0 <= min_latency_steps <= max_latency_steps and com_offset >= 0")
 
 
-def sample_parameters(config: RandomizationConfig, n: int, rng: np.random.Generator) -> np.ndarray:
-    """(n, len(PRIVILEGED_PARAMETERS)) parameter values, in that column order."""
+def sample_parameters(
+    config: RandomizationConfig, n: int, rng: np.random.Generator, robot_mass: float = GO1_MASS
+) -> np.ndarray:
+    """(n, len(PRIVILEGED_PARAMETERS)) parameter values, in that column order; added mass in kg."""
     out = np.zeros((n, len(PRIVILEGED_PARAMETERS)))
     factors = ("motor_strength", "kp_factor", "kd_factor")
     if not config.enabled:
@@ -85,6 +95,8 @@ def sample_parameters(config: RandomizationConfig, n: int, rng: np.random.Genera
         return out
     for name in ("friction", "restitution", "added_mass"):
         out[:, COLUMN[name]] = rng.uniform(*getattr(config, name), n)
+    if config.mass_relative:
+        out[:, COLUMN["added_mass"]] *= robot_mass / GO1_MASS
     out[:, COM_OFFSET] = rng.uniform(-config.com_offset, config.com_offset, (n, 3))
     for name in factors:
         out[:, COLUMN[name]] = rng.uniform(*getattr(config, name), n)

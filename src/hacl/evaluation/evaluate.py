@@ -33,13 +33,14 @@ Policy = Callable[[dict[str, np.ndarray]], np.ndarray]
 TRANSFER_CONDITIONS: dict[str, dict[str, object]] = {
     "latency_60ms": {"min_latency_steps": 3, "max_latency_steps": 3},
     "friction_0.3": {"friction": (0.3, 0.3)},
-    "payload_5kg": {"added_mass": (5.0, 5.0)},
+    "payload_5kg": {"added_mass": (5.0, 5.0), "mass_relative": False},
     "motors_75pct": {"motor_strength": (0.75, 0.75)},
     "all_four": {
         "min_latency_steps": 3,
         "max_latency_steps": 3,
         "friction": (0.3, 0.3),
         "added_mass": (5.0, 5.0),
+        "mass_relative": False,
         "motor_strength": (0.75, 0.75),
     },
 }

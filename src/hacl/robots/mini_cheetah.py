@@ -1,12 +1,15 @@
 """MIT Mini Cheetah: inertias and kinematics from Cheetah-Software, joint limits and foot from the
-rapid-locomotion-rl URDF, pose and PD gains of rapid-locomotion-rl. Thigh and calf axes are -y, as in its
-URDF.
+rapid-locomotion-rl URDF, pose and PD damping of rapid-locomotion-rl, kp 40 (measured, below). Thigh and
+calf axes are -y, as in its URDF.
 
-Transcribed from published sources (listed in ``sources`` below, by repository, path and commit). Choices
-where the sources disagree: the pose is the rapid-locomotion one (under kp 20 the trunk settles at 88 %
-of the pose's geometric height); the standing height is the geometric trunk height of that pose on flat
-ground; the collision capsule radii of the thigh and calf are this project's primitives (the sources use
-meshes or several small capsules).
+Transcribed from published sources (listed in ``sources`` below, by repository, path and commit).
+Choices where the sources disagree: the pose is the rapid-locomotion one; kp 40 rather than its kp 20
+because under kp 20 the trunk settles at 88 % of the pose's geometric height and, with the domain
+randomisation's payload on the rear of the trunk, the rear thighs touch the ground within 0.5 s (57 of
+192 envs end within 5 s of zero action; kp 30: 3 of 384, kp 35: 1 of 384, kp 40: none;
+docs/environment.md); the standing height is the geometric trunk height of that pose on flat ground; the
+collision capsule radii of the thigh and calf are this project's primitives (the sources use meshes or
+several small capsules).
 
 Legs as data: the front-right leg is written out, the rear-right one differs by its hip origin only
 (the sources use one hip link front and rear), and the left legs are their mirror images.
@@ -83,7 +86,7 @@ MINI_CHEETAH = RobotSpec(
     calf_radius=0.01,
     default_pose=(-0.1, -0.8, 1.62, 0.1, -0.8, 1.62, -0.1, -0.8, 1.62, 0.1, -0.8, 1.62),
     standing_height=0.2877,
-    kp=20.0,
+    kp=40.0,
     kd=0.5,
     action_scale=0.25,
     total_mass=8.252,

@@ -36,7 +36,23 @@ from hacl.training.config import TrainConfig
 from hacl.training.models import Distillation, StudentPolicy, TeacherActor, adaptation_module
 
 CHECKPOINT_FORMAT = "hacl-checkpoint-2"
-ProgressFn = Callable[[int, dict[str, float]], None]
+
+
+@dataclasses.dataclass(frozen=True)
+class Progress:
+    """What the loop hands its ``progress_fn`` after each iteration (a CLI draws its bar from it)."""
+
+    iteration: int
+    until: int
+    """The iteration the run stops at unless the time budget ends it first."""
+    metrics: dict[str, float]
+    elapsed_s: float
+    """Wall time of this invocation so far."""
+    budget_s: float | None
+    """This invocation's time budget (``max_minutes``), None without one."""
+
+
+ProgressFn = Callable[[Progress], None]
 
 
 def rsl_rl_config(config: TrainConfig) -> dict[str, Any]:
@@ -183,7 +199,8 @@ class Trainer:
                 for key, value in metrics.items():
                     writer.add_scalar(key, value, self.iteration)
             if progress_fn is not None:
-                progress_fn(self.iteration, metrics)
+                budget = None if self.config.max_minutes is None else 60 * self.config.max_minutes
+                progress_fn(Progress(self.iteration, until, metrics, time.perf_counter() - began, budget))
             out_of_time = time.perf_counter() >= deadline
             last = self.iteration == until or out_of_time
             if run_dir is not None and (self.iteration % self.config.save_interval == 0 or last):
@@ -256,13 +273,23 @@ def run_training(config: TrainConfig, progress_fn: ProgressFn | None = None) -> 
     return run_dir
 
 
-def resume_training(run_dir: Path, iterations: int | None = None, progress_fn: ProgressFn | None = None) -> Path:
-    """``hacl train --resume RUN``: continue RUN from checkpoints/last.pt to ``iterations`` (default: the run's)."""
+def resume_training(
+    run_dir: Path,
+    iterations: int | None = None,
+    progress_fn: ProgressFn | None = None,
+    max_minutes: float | None = None,
+) -> Path:
+    """``hacl train --resume RUN``: continue RUN from checkpoints/last.pt to ``iterations`` (default: the run's),
+    within ``max_minutes`` of this invocation (default: the run's budget, if it had one)."""
     run_dir = Path(run_dir)
     state = load_checkpoint(run_dir / "checkpoints" / "last.pt")
     saved = config_from_checkpoint(state)
     config = dataclasses.replace(
-        saved, iterations=iterations or saved.iterations, log_dir=run_dir.parent, run_name=run_dir.name
+        saved,
+        iterations=iterations or saved.iterations,
+        max_minutes=max_minutes if max_minutes is not None else saved.max_minutes,
+        log_dir=run_dir.parent,
+        run_name=run_dir.name,
     )
     trainer = Trainer(config)
     prepare_run_dir(config, resume=True)
