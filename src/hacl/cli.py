@@ -9,7 +9,7 @@ from typing import Annotated
 
 import tyro
 
-from hacl.errors import HaclError
+from hacl.errors import HaclError, TrainingInterrupted
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.video import PlayConfig
 from hacl.experiments.run import ExperimentConfig
@@ -68,11 +68,17 @@ def play(
         print(f"video: {config.video} ({result['video_frames']} frames at {config.fps} fps)")
 
 
-def export(run: Annotated[Path, tyro.conf.Positional], out: Path | None = None, checkpoint: str = "last.pt") -> None:
-    """Export RUN's student as TorchScript + ONNX + a JSON sidecar (joints, gains, pose, observation layout)."""
+def export(
+    run: Annotated[Path, tyro.conf.Positional],
+    out: Path | None = None,
+    checkpoint: str = "last.pt",
+    force: bool = False,
+) -> None:
+    """Export RUN's student as TorchScript + ONNX + a JSON sidecar (joints, gains, pose, observation layout);
+    --force overwrites an earlier export in the same folder."""
     from hacl.evaluation.export import export_run
 
-    info = export_run(run, out, checkpoint)
+    info = export_run(run, out, checkpoint, force)
     errors = info["max_abs_error_vs_torch"]
     print(
         f"{info['out']}: policy.pt (TorchScript), policy.onnx, policy.json; "
@@ -182,15 +188,17 @@ def train(args: list[str]) -> None:
     from tqdm import tqdm
 
     from hacl.training.config import TrainConfig, apply_preset
-    from hacl.training.trainer import Progress, resume_training, run_training
+    from hacl.training.runs import Progress, resume_training, run_training
 
     if "-h" in args or "--help" in args:
         print(TRAIN_HELP)
         return
     args = ["--help" if a == "--help-config" else a for a in args]
     args = [part for a in args for part in (a.split("=", 1) if a.startswith("--") and "=" in a else [a])]
-    preset = _pop_option(args, "--preset") or "default"
+    preset = _pop_option(args, "--preset")
     resume = _pop_option(args, "--resume")
+    if resume is not None and preset is not None:
+        raise HaclError("--resume continues a run with its own config; --preset cannot change it")
     if resume is not None:
         iterations = _number_option(args, "--iterations", int)
         max_minutes = _number_option(args, "--max-minutes", float)
@@ -201,7 +209,9 @@ def train(args: list[str]) -> None:
             )
         config = None
     else:
-        config = _parse(TrainConfig, _curriculum_last(args), apply_preset(TrainConfig(), preset), "hacl train")
+        config = _parse(
+            TrainConfig, _curriculum_last(args), apply_preset(TrainConfig(), preset or "default"), "hacl train"
+        )
     bars: list[tqdm] = []
 
     def progress(step: Progress) -> None:
@@ -222,12 +232,14 @@ def train(args: list[str]) -> None:
         )
         bar.refresh()
 
-    if resume is not None:
-        run_dir = resume_training(Path(resume), iterations, progress, max_minutes)
-    else:
-        run_dir = run_training(config, progress)
-    for bar in bars:
-        bar.close()
+    try:
+        if resume is not None:
+            run_dir = resume_training(Path(resume), iterations, progress, max_minutes)
+        else:
+            run_dir = run_training(config, progress)
+    finally:  # so that an interruption's line starts on a line of its own
+        for bar in bars:
+            bar.close()
     print(f"run folder: {run_dir}  (report.md, training.png, checkpoints/last.pt, config.yaml, TensorBoard events)")
 
 
@@ -238,6 +250,9 @@ def main(argv: list[str] | None = None) -> int:
             train(args[1:])
             return 0
         tyro.extras.subcommand_cli_from_dict(COMMANDS, args=args, prog="hacl")
+    except TrainingInterrupted as err:
+        print(f"hacl: interrupted: {err}", file=sys.stderr)
+        return err.exit_code
     except HaclError as err:
         print(f"hacl: error: {err}", file=sys.stderr)
         return 2

@@ -1,10 +1,13 @@
-"""Configs as plain data (dicts, lists, str, numbers) for YAML run folders and checkpoints."""
+"""Configs as plain data (dicts, lists, str, numbers) for YAML run folders and checkpoints, and the output
+folders they are written to."""
 
 from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
 from typing import Any
+
+from hacl.errors import HaclError
 
 
 def plain(value: Any) -> Any:
@@ -24,3 +27,16 @@ def plain(value: Any) -> Any:
     if isinstance(value, Path):
         return str(value)
     return value
+
+
+def make_output_folder(path: Path) -> Path:
+    """Create ``path`` as a folder (parents included), or one line saying why it cannot be one."""
+    path = Path(path)
+    blocker = next((p for p in (path, *path.parents) if p.exists() and not p.is_dir()), None)
+    if blocker is not None:
+        raise HaclError(f"cannot write into {path}: {blocker} is a file")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise HaclError(f"cannot create {path}: {err.strerror}") from None
+    return path

@@ -17,7 +17,8 @@ from hacl.evaluation.report import evaluate_runs
 from hacl.evaluation.video import PlayConfig, play
 from hacl.training.config import PolicyConfig, TrainConfig
 from hacl.training.policies import load_policies
-from hacl.training.trainer import load_checkpoint, run_training
+from hacl.training.run_folder import load_checkpoint
+from hacl.training.runs import run_training
 
 TINY_EVAL = EvalConfig(vx=(1.0, 2.0), wz=(1.0,), episodes=2, duration_s=1.5, steady_from_s=0.5)
 

@@ -2,7 +2,7 @@
 
 import csv
 
-from hacl.evaluation.plots import milestones, plot_training
+from hacl.training.report import milestones, plot_training
 
 
 def _history():

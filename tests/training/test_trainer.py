@@ -11,7 +11,9 @@ from hacl.curricula.hacl import HACLConfig
 from hacl.envs import EnvConfig
 from hacl.errors import HaclError
 from hacl.training.config import PolicyConfig, TrainConfig
-from hacl.training.trainer import Trainer, load_checkpoint, prepare_run_dir, resume_training, run_training
+from hacl.training.run_folder import load_checkpoint, prepare_run_dir
+from hacl.training.runs import resume_training, run_training
+from hacl.training.trainer import Trainer
 
 SMALL = TrainConfig(
     env=EnvConfig(num_envs=16), policy=PolicyConfig(hidden_dims=(32, 16)), iterations=4, save_interval=2

@@ -242,6 +242,18 @@ def curriculum_label(config: Any) -> str:
     return sampler_name(config) + (f"-{predictor}" if predictor else "")
 
 
+def _scalar_type(kind: Any) -> type | None:
+    """int, float, str or bool when a field is annotated as one of them (or as it or None)."""
+    options = [a for a in typing.get_args(kind) if a is not type(None)] if typing.get_args(kind) else [kind]
+    return options[0] if len(options) == 1 and options[0] in (int, float, str, bool) else None
+
+
+def _is_a(value: Any, kind: type) -> bool:
+    if kind is float:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    return isinstance(value, kind) and (kind is bool or not isinstance(value, bool))
+
+
 def build_config(config_class: type, overrides: dict[str, Any], where: str) -> Any:
     """A frozen config dataclass from plain data; nested dataclass fields accept dicts, and a field typed as a
     union of curriculum configs accepts a dict with the sampler's ``name`` (as :func:`hacl.serialization.plain`
@@ -261,6 +273,9 @@ def build_config(config_class: type, overrides: dict[str, Any], where: str) -> A
             value = build_config(CURRICULA[name].config_class, value, f"{where}.{key}")
         elif isinstance(value, dict) and dataclasses.is_dataclass(kind):
             value = build_config(kind, value, f"{where}.{key}")
+        scalar = _scalar_type(kind)
+        if scalar is not None and value is not None and not _is_a(value, scalar):
+            raise HaclError(f"{where}.{key} must be a {scalar.__name__}, got {value!r}")
         values[key] = value
     try:
         return config_class(**values)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,6 +49,18 @@ TRANSFER_CONDITIONS: dict[str, dict[str, object]] = {
 motor strength 0.9-1.1), on top of the run's own randomisation."""
 
 
+MAX_COMMAND = 20.0
+"""Largest |command| eval and play accept (m/s, rad/s): far beyond any robot, short of nonsense."""
+
+
+def check_commands(where: str, **commands: tuple[float, ...]) -> None:
+    """One line if any command is not a finite number within +-MAX_COMMAND."""
+    for name, values in commands.items():
+        bad = [v for v in values if not math.isfinite(v) or abs(v) > MAX_COMMAND]
+        if bad:
+            raise HaclError(f"{where}: {name} {bad[0]} is not a command (finite, |{name}| <= {MAX_COMMAND:g})")
+
+
 @dataclass(frozen=True)
 class EvalConfig:
     """What ``hacl eval`` runs."""
@@ -74,6 +87,7 @@ class EvalConfig:
     def __post_init__(self) -> None:
         if self.episodes < 1 or not self.seeds or not (self.vx or self.wz):
             raise HaclError("eval needs episodes >= 1, at least one seed and at least one command")
+        check_commands("eval", vx=self.vx, wz=self.wz)
         if not 0 <= self.steady_from_s < self.duration_s:
             raise HaclError(f"steady_from_s must lie in [0, duration_s), got {self.steady_from_s}")
         unknown = set(self.terrains) - set(TERRAINS) - {"all"}

@@ -23,7 +23,9 @@ import torch
 from hacl.envs.observations import ANG_VEL_SCALE, COMMAND_SCALE, DOF_VEL_SCALE, POLICY_NAMES
 from hacl.errors import HaclError
 from hacl.robots import NUM_JOINTS, get_robot
+from hacl.serialization import make_output_folder
 from hacl.training.policies import example_observations, load_policies
+from hacl.training.run_folder import run_checkpoint
 
 TOLERANCE = 1e-5
 
@@ -69,12 +71,21 @@ def sidecar(policies, checkpoint: Path) -> dict[str, Any]:
     }
 
 
-def export_run(run_dir: Path, out: Path | None = None, checkpoint: str = "last.pt") -> dict[str, Any]:
-    """Write policy.pt (TorchScript), policy.onnx and policy.json into ``out`` (default RUN/export)."""
-    path = Path(run_dir) / "checkpoints" / checkpoint
+EXPORTED = ("policy.pt", "policy.onnx", "policy.json")
+
+
+def export_run(
+    run_dir: Path, out: Path | None = None, checkpoint: str = "last.pt", force: bool = False
+) -> dict[str, Any]:
+    """Write policy.pt (TorchScript), policy.onnx and policy.json into ``out`` (default RUN/export); an existing
+    export is overwritten only with ``force``."""
+    path = run_checkpoint(run_dir, checkpoint)
     policies = load_policies(path)
     out = Path(out) if out is not None else Path(run_dir) / "export"
-    out.mkdir(parents=True, exist_ok=True)
+    existing = [name for name in EXPORTED if (out / name).exists()]
+    if existing and not force:
+        raise HaclError(f"{out} already holds {', '.join(existing)}: pass --force to overwrite")
+    make_output_folder(out)
     student = policies.student.eval()
     example = example_observations(policies.config, 4)["history"]
 

@@ -12,10 +12,11 @@ from hacl.curricula.base import Curriculum, curriculum_label
 from hacl.evaluation import metrics, plots
 from hacl.evaluation.evaluate import METRICS, TRANSFER_CONDITIONS, EvalConfig, evaluate_policy, summarize, write_json
 from hacl.evaluation.statistics import mean_ci
-from hacl.serialization import plain
+from hacl.serialization import make_output_folder, plain
 from hacl.training.config import TrainConfig
 from hacl.training.policies import load_policies
-from hacl.training.trainer import curriculum_for, load_checkpoint
+from hacl.training.report import plot_learning_curves, plot_range_expansion
+from hacl.training.run_folder import curriculum_for, iteration_checkpoints, load_checkpoint, run_checkpoint
 
 COT_NOTE = (
     "CoT (eq. 16) uses the positive mechanical power sum_j max(tau_j qdot_j, 0) at the 50 Hz control rate, "
@@ -38,10 +39,10 @@ def top_speed(rows: list[dict[str, float]], min_success: float = 0.5) -> dict[st
 def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> dict[str, Any]:
     """Evaluate one run folder's checkpoint; write ``eval.json``, ``eval.md`` and plots into ``out`` (RUN/eval)."""
     run_dir = Path(run_dir)
-    checkpoint = run_dir / "checkpoints" / config.checkpoint
+    checkpoint = run_checkpoint(run_dir, config.checkpoint)
     policies = load_policies(checkpoint)  # a missing or foreign checkpoint fails here, before anything is written
     out = Path(out) if out is not None else run_dir / "eval"
-    out.mkdir(parents=True, exist_ok=True)
+    make_output_folder(out)
 
     def act(observations: dict[str, np.ndarray]) -> np.ndarray:
         return policies.act(observations, config.policy)
@@ -73,8 +74,8 @@ def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> 
     first = config.terrain_list[0]
     plots.plot_commanded_vs_achieved(results[first]["nominal"], out / "commanded_vs_achieved.png")
     plots.plot_traces(traces[first], out / "tracking_traces.png", out / "joints_high_speed.png")
-    plots.plot_range_expansion(policies.history, out / "range_expansion.png")
-    plots.plot_learning_curves(policies.history, out / "learning_curves.png")
+    plot_range_expansion(policies.history, out / "range_expansion.png")
+    plot_learning_curves(policies.history, out / "learning_curves.png")
     plots.plot_bin_heatmaps(checkpoint_curricula(run_dir, policies.config), out / "bin_probabilities.png")
     (out / "eval.md").write_text(markdown(result))
     return result
@@ -82,7 +83,7 @@ def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> 
 
 def checkpoint_curricula(run_dir: Path, config: TrainConfig, count: int = 4) -> list[tuple[int, Curriculum]]:
     """The curriculum as it was at up to ``count`` evenly spaced checkpoints of a run (the last included)."""
-    paths = sorted((Path(run_dir) / "checkpoints").glob("iter_*.pt"))
+    paths = iteration_checkpoints(run_dir)
     picked = [paths[i] for i in sorted({round(x) for x in np.linspace(0, len(paths) - 1, min(count, len(paths)))})]
     curricula = []
     for path in picked:
@@ -206,7 +207,7 @@ def markdown(result: dict[str, Any]) -> str:
 
 def aggregate(results: list[dict[str, Any]], out: Path) -> dict[str, Any]:
     """Across runs (training seeds): per command, mean ± 95 % CI of the runs' means; eval.json + eval.md in out."""
-    out.mkdir(parents=True, exist_ok=True)
+    make_output_folder(out)
     first = results[0]
     terrain = next(iter(first["results"]))
     rows = []

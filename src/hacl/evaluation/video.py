@@ -18,8 +18,11 @@ import numpy as np
 
 from hacl.curricula import make_curriculum
 from hacl.envs.locomotion import LocomotionEnv
-from hacl.evaluation.evaluate import eval_env_config
+from hacl.envs.terrains import TERRAINS
+from hacl.errors import HaclError
+from hacl.evaluation.evaluate import check_commands, eval_env_config
 from hacl.training.policies import load_policies
+from hacl.training.run_folder import run_checkpoint
 
 NO_GL_HINT = (
     "no OpenGL backend for offscreen rendering ({error}); on Debian/Ubuntu `sudo apt install libegl1 libgl1` "
@@ -47,10 +50,25 @@ class PlayConfig:
     fps: int = 25
     checkpoint: str = "last.pt"
 
+    def __post_init__(self) -> None:
+        check_commands("play", vx=(self.vx,), vy=(self.vy,), wz=(self.wz,))
+        if not 0 < self.seconds <= 3600:
+            raise HaclError(f"play: seconds must lie in (0, 3600], got {self.seconds}")
+        if self.terrain not in TERRAINS:
+            raise HaclError(f"play: unknown terrain '{self.terrain}' (known: {', '.join(TERRAINS)})")
+        if self.video is not None:
+            if min(self.width, self.height) < 16 or self.fps < 1:
+                raise HaclError(
+                    f"play: a video needs width and height >= 16 and fps >= 1, got {self.width}x{self.height}"
+                )
+            blocker = next((p for p in self.video.parents if p.exists() and not p.is_dir()), None)
+            if blocker is not None or self.video.is_dir():
+                raise HaclError(f"play: cannot write the video {self.video}: {blocker or self.video} is in the way")
+
 
 def play(run_dir: Path, config: PlayConfig) -> dict[str, float]:
     """Roll one robot out at the command; returns what it achieved (and writes the video if asked)."""
-    policies = load_policies(Path(run_dir) / "checkpoints" / config.checkpoint)
+    policies = load_policies(run_checkpoint(run_dir, config.checkpoint))
     env_config = eval_env_config(policies.config.env, 1, config.terrain, config.seed, config.seconds)
     command = ((config.vx, config.vy, config.wz),)
     env = LocomotionEnv(env_config, make_curriculum("fixed_command", commands=command))

@@ -26,12 +26,12 @@ import numpy as np
 
 from hacl.curricula.base import sampler_name
 from hacl.errors import HaclError
-from hacl.evaluation.plots import series
 from hacl.evaluation.report import top_speed
 from hacl.evaluation.statistics import mean_ci
 from hacl.experiments import definitions
 from hacl.experiments.sweep import LocalEngine, Outcome, RayEngine, Trial, commit, is_done, trained_at
-from hacl.training.trainer import load_checkpoint
+from hacl.plotting import series
+from hacl.training.run_folder import checkpoint_path, load_checkpoint
 
 GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum", "fig4": "bins", "morphology": "robot"}
 
@@ -86,9 +86,7 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     wall = time.perf_counter() - start
     out = Path(config.out) / name / config.scale
     out.mkdir(parents=True, exist_ok=True)
-    histories = {
-        t.name: load_checkpoint(t.run_dir / "checkpoints" / "last.pt")["history"] for t in trials if is_done(t)
-    }
+    histories = {t.name: load_checkpoint(checkpoint_path(t.run_dir))["history"] for t in trials if is_done(t)}
     rows = [trial_row(name, config.scale, t, histories[t.name]) for t in trials if t.name in histories]
     failed = [o for o in outcomes.values() if not o.ok]
     write_csv(out / "results.csv", rows)

@@ -28,7 +28,8 @@ from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.report import evaluate_run
 from hacl.serialization import plain
 from hacl.training.config import TrainConfig
-from hacl.training.trainer import load_checkpoint, resume_training, run_training
+from hacl.training.run_folder import checkpoint_path, load_checkpoint
+from hacl.training.runs import resume_training, run_training
 
 ATTEMPTS = 2
 
@@ -117,7 +118,7 @@ def run_trial(trial: Trial) -> dict[str, Any]:
     saved = run_dir / "config.yaml"
     if saved.exists() and _identity(yaml.safe_load(saved.read_text())) != _identity(plain(train)):
         raise HaclError(f"{run_dir} holds a run with another config than trial {trial.name}: move it away")
-    last = run_dir / "checkpoints" / "last.pt"
+    last = checkpoint_path(run_dir)
     if last.exists():
         if load_checkpoint(last)["iteration"] < train.iterations:
             resume_training(run_dir)

@@ -14,7 +14,8 @@ from hacl.envs.randomization import PRIVILEGED_PARAMETERS
 from hacl.robots import NUM_JOINTS
 from hacl.training.config import TrainConfig
 from hacl.training.models import StudentPolicy, TeacherActor, adaptation_module
-from hacl.training.trainer import config_from_checkpoint, load_checkpoint, rsl_rl_config
+from hacl.training.run_folder import config_from_checkpoint, load_checkpoint, restoring
+from hacl.training.trainer import rsl_rl_config
 
 EXTRINSICS_DIM = 3 + len(PRIVILEGED_PARAMETERS)
 
@@ -54,13 +55,14 @@ def example_observations(config: TrainConfig, n: int = 1) -> TensorDict:
 def load_policies(path: Path) -> Policies:
     """Student and teacher of a hacl checkpoint (``weights_only=True``; one clear error for anything else)."""
     state = load_checkpoint(Path(path))
-    config = config_from_checkpoint(state)
+    config = config_from_checkpoint(state, path)
     actor_cfg = dict(rsl_rl_config(config)["actor"])
     actor_class = actor_cfg.pop("class_name")
     obs = example_observations(config)
     teacher = actor_class(obs, {"actor": ["policy", "extrinsics"]}, "actor", NUM_JOINTS, **actor_cfg)
-    teacher.load_state_dict(state["ppo"]["actor_state_dict"])
     adaptation = adaptation_module(config, obs["history"].shape[-1])
-    adaptation.load_state_dict(state["student"]["adaptation"])
+    with restoring(path):
+        teacher.load_state_dict(state["ppo"]["actor_state_dict"])
+        adaptation.load_state_dict(state["student"]["adaptation"])
     teacher.eval()
     return Policies(StudentPolicy(teacher, adaptation), teacher, config, int(state["iteration"]), state["history"])

@@ -15,6 +15,9 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
+import os
+import signal
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -22,20 +25,24 @@ from typing import Any
 
 import numpy as np
 import torch
-import yaml
 from rsl_rl.algorithms import PPO
 from torch.utils.tensorboard import SummaryWriter
 
-from hacl.curricula.base import build_config, curriculum_from_config
 from hacl.envs.observations import POLICY_DIM
 from hacl.envs.vec_env import HaclVecEnv
 from hacl.errors import HaclError
-from hacl.evaluation.plots import write_report
 from hacl.serialization import plain
 from hacl.training.config import TrainConfig
 from hacl.training.models import Distillation, StudentPolicy, TeacherActor, adaptation_module
-
-CHECKPOINT_FORMAT = "hacl-checkpoint-2"
+from hacl.training.run_folder import (
+    CHECKPOINT_FORMAT,
+    checkpoint_path,
+    curriculum_for,
+    iteration_name,
+    load_checkpoint,
+    restoring,
+    save_checkpoint,
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,15 +90,41 @@ def rsl_rl_config(config: TrainConfig) -> dict[str, Any]:
     }
 
 
-def curriculum_for(config: TrainConfig):
-    """The run's curriculum, as configured (fresh state)."""
-    return curriculum_from_config(config.curriculum, grid=config.grid, seed=config.seed)
+MIB_PER_ENV_STEP = 0.45 / 24
+"""Resident memory per env and rollout step (MiB): 0.45 MiB per env at 24 steps per env, measured as the peak
+RSS of one cpu-preset iteration at 256 and 2048 envs (566 and 1378 MiB). MuJoCo's data and the rollout
+storage grow with the env count; the networks do not."""
+BASE_MIB = 450.0
+
+
+def available_memory_mib() -> float:
+    """Memory the kernel says a new allocation can get (MemAvailable), in MiB."""
+    try:
+        with open("/proc/meminfo") as f:
+            fields = dict(line.split(":", 1) for line in f)
+        return int(fields["MemAvailable"].split()[0]) / 1024
+    except (OSError, KeyError, ValueError):
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def check_memory(config: TrainConfig) -> None:
+    """Refuse an env count whose estimated memory exceeds what the machine has, before allocating any of it."""
+    steps = max(config.ppo.num_steps_per_env, 24)
+    needed = BASE_MIB + config.env.num_envs * steps * MIB_PER_ENV_STEP
+    available = available_memory_mib()
+    if needed > available:
+        raise HaclError(
+            f"num_envs {config.env.num_envs} needs about {needed / 1024:.1f} GiB of memory "
+            f"({steps * MIB_PER_ENV_STEP:.2f} MiB per env at {steps} steps per env); "
+            f"this machine has {available / 1024:.1f} GiB available"
+        )
 
 
 class Trainer:
     """Builds env, curriculum and PPO from a TrainConfig; ``train()`` runs it; checkpoints resume it."""
 
     def __init__(self, config: TrainConfig) -> None:
+        check_memory(config)
         self.config = config
         torch.manual_seed(config.seed)
         env_config = dataclasses.replace(config.env, seed=config.seed)
@@ -110,6 +143,8 @@ class Trainer:
             student.num_mini_batches,
         )
         self.iteration = 0
+        self.stop_requested: str | None = None
+        """The signal (SIGINT, SIGTERM) that asked training to stop after the current iteration."""
         self.history: list[dict[str, float]] = []
         self.torch_rng = torch.get_rng_state()
         """This run's torch RNG (action sampling, minibatches), swapped in while it trains."""
@@ -136,9 +171,7 @@ class Trainer:
         }
 
     def save(self, path: Path) -> None:
-        tmp = path.with_suffix(".tmp")
-        torch.save(self.state_dict(), tmp)
-        tmp.replace(path)  # never a half-written checkpoint under the real name
+        save_checkpoint(self.state_dict(), path)
 
     def load(self, path: Path) -> None:
         state = load_checkpoint(path)
@@ -147,16 +180,37 @@ class Trainer:
                 f"{path} is for {state['robot']} with {state['policy_obs_dim']} policy observations, "
                 f"not {self.config.env.robot} with {POLICY_DIM}"
             )
-        self.alg.load(state["ppo"], None, strict=True)
+        with restoring(path):
+            self.alg.load(state["ppo"], None, strict=True)
+            self.distillation.load_state_dict(state["student"])
+            self.curriculum.load_state_dict(state["curriculum"])
+            self.env.env.load_state_dict(state["env"])
         self.alg.learning_rate = state["learning_rate"]
-        self.distillation.load_state_dict(state["student"])
-        self.curriculum.load_state_dict(state["curriculum"])
-        self.env.env.load_state_dict(state["env"])
         self.torch_rng = state["torch_rng"]
         self.iteration = int(state["iteration"])
         self.history = list(state["history"])
 
     # ------------------------------------------------------------------ training
+    @contextlib.contextmanager
+    def _stop_on_signals(self):
+        """While training, SIGINT and SIGTERM ask the loop to stop after the current iteration (and its
+        checkpoint); a second one stops at once. Only the main thread can take signals (Ray's workers do)."""
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+
+        def request_stop(signum, _frame):
+            if self.stop_requested:
+                raise KeyboardInterrupt
+            self.stop_requested = signal.Signals(signum).name
+
+        previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            yield
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+
     def train(self, until: int, run_dir: Path | None = None, progress_fn: ProgressFn | None = None) -> None:
         """Train until iteration ``until`` (or the config's ``max_minutes``), checkpointing into ``run_dir``."""
         writer = SummaryWriter(str(run_dir)) if run_dir is not None else None
@@ -167,47 +221,49 @@ class Trainer:
         began = time.perf_counter()
         deadline = began + 60 * (self.config.max_minutes or float("inf"))
         wall_before = self.history[-1].get("perf/wall_s", 0.0) if self.history else 0.0
-        while self.iteration < until:
-            start = time.perf_counter()
-            logs: list[dict[str, float]] = []
-            with torch.inference_mode():
-                for _ in range(steps):
-                    actions = self.alg.act(obs)
-                    obs, rewards, dones, extras = self.env.step(actions)
-                    self.alg.process_env_step(obs, rewards, dones, extras)
-                    logs.append(extras["log"])
-                self.alg.compute_returns(obs)
-            collect = time.perf_counter() - start
-            with self._update_autocast():
-                losses = self.alg.update()
-                losses |= self.distillation.update(self.alg.storage.observations)
-            self.iteration += 1
-            metrics = _mean_logs(logs) | {k if "/" in k else f"loss/{k}": float(v) for k, v in losses.items()}
-            metrics |= {f"curriculum/{k}": float(v) for k, v in self.curriculum.stats().items()}
-            elapsed = time.perf_counter() - start
-            metrics |= {
-                "perf/env_steps_per_s": self.env.num_envs * steps / elapsed,
-                "perf/collect_s": collect,
-                "perf/update_s": elapsed - collect,
-                "perf/wall_s": wall_before + time.perf_counter() - began,
-                "ppo/learning_rate": float(self.alg.learning_rate),
-                "iteration": float(self.iteration),
-            }
-            self.history.append(metrics)
-            self.torch_rng = torch.get_rng_state()
-            if writer is not None:
-                for key, value in metrics.items():
-                    writer.add_scalar(key, value, self.iteration)
-            if progress_fn is not None:
-                budget = None if self.config.max_minutes is None else 60 * self.config.max_minutes
-                progress_fn(Progress(self.iteration, until, metrics, time.perf_counter() - began, budget))
-            out_of_time = time.perf_counter() >= deadline
-            last = self.iteration == until or out_of_time
-            if run_dir is not None and (self.iteration % self.config.save_interval == 0 or last):
-                self.save(run_dir / "checkpoints" / f"iter_{self.iteration:05d}.pt")
-                self.save(run_dir / "checkpoints" / "last.pt")
-            if out_of_time:
-                break
+        with self._stop_on_signals():
+            while self.iteration < until:
+                start = time.perf_counter()
+                logs: list[dict[str, float]] = []
+                with torch.inference_mode():
+                    for _ in range(steps):
+                        actions = self.alg.act(obs)
+                        obs, rewards, dones, extras = self.env.step(actions)
+                        self.alg.process_env_step(obs, rewards, dones, extras)
+                        logs.append(extras["log"])
+                    self.alg.compute_returns(obs)
+                collect = time.perf_counter() - start
+                with self._update_autocast():
+                    losses = self.alg.update()
+                    losses |= self.distillation.update(self.alg.storage.observations)
+                self.iteration += 1
+                metrics = _mean_logs(logs) | {k if "/" in k else f"loss/{k}": float(v) for k, v in losses.items()}
+                metrics |= {f"curriculum/{k}": float(v) for k, v in self.curriculum.stats().items()}
+                elapsed = time.perf_counter() - start
+                metrics |= {
+                    "perf/env_steps_per_s": self.env.num_envs * steps / elapsed,
+                    "perf/collect_s": collect,
+                    "perf/update_s": elapsed - collect,
+                    "perf/wall_s": wall_before + time.perf_counter() - began,
+                    "ppo/learning_rate": float(self.alg.learning_rate),
+                    "iteration": float(self.iteration),
+                }
+                self.history.append(metrics)
+                self.torch_rng = torch.get_rng_state()
+                if writer is not None:
+                    for key, value in metrics.items():
+                        writer.add_scalar(key, value, self.iteration)
+                if progress_fn is not None:
+                    budget = None if self.config.max_minutes is None else 60 * self.config.max_minutes
+                    progress_fn(Progress(self.iteration, until, metrics, time.perf_counter() - began, budget))
+                stop = time.perf_counter() >= deadline or self.stop_requested is not None
+                if run_dir is not None and (
+                    self.iteration % self.config.save_interval == 0 or stop or self.iteration == until
+                ):
+                    self.save(checkpoint_path(run_dir, iteration_name(self.iteration)))
+                    self.save(checkpoint_path(run_dir))
+                if stop:
+                    break
         if writer is not None:
             writer.close()
 
@@ -221,79 +277,3 @@ def _mean_logs(logs: list[dict[str, float]]) -> dict[str, float]:
     """Mean over the rollout's steps of every logged scalar (episode stats: over the steps that had any)."""
     keys = {k for log in logs for k in log}
     return {k: float(np.mean([log[k] for log in logs if k in log])) for k in sorted(keys)}
-
-
-def load_checkpoint(path: Path) -> dict[str, Any]:
-    """A hacl checkpoint, loaded with ``weights_only=True``; one clear error for anything else."""
-    try:
-        state = torch.load(path, weights_only=True, map_location="cpu")
-    except FileNotFoundError:
-        raise HaclError(f"no checkpoint at {path}") from None
-    except Exception:
-        raise HaclError(f"{path} is not a readable hacl checkpoint (corrupt, or not a torch file)") from None
-    found = state.get("format") if isinstance(state, dict) else None
-    if isinstance(found, str) and found.startswith("hacl-checkpoint-") and found != CHECKPOINT_FORMAT:
-        raise HaclError(f"{path} was written by another hacl version ({found}; this one reads {CHECKPOINT_FORMAT})")
-    if found != CHECKPOINT_FORMAT:
-        raise HaclError(f"{path} is not a hacl checkpoint")
-    return state
-
-
-def prepare_run_dir(config: TrainConfig, resume: bool) -> Path:
-    """Create (or, to resume, find) the run folder, failing early and clearly if it cannot be written."""
-    run_dir = config.run_dir
-    if resume:
-        if not (run_dir / "checkpoints" / "last.pt").exists():
-            raise HaclError(f"nothing to resume in {run_dir}: no checkpoints/last.pt")
-        return run_dir
-    if (run_dir / "checkpoints").exists() and any((run_dir / "checkpoints").iterdir()):
-        raise HaclError(f"{run_dir} already holds a run: pass --resume to continue it, or another --run-name")
-    try:
-        (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
-        probe = run_dir / ".write_test"
-        probe.write_bytes(b"\0" * (1 << 20))  # a full disk fails here, before any training
-        probe.unlink()
-    except OSError as err:
-        raise HaclError(f"cannot write to {run_dir}: {err.strerror}") from None
-    (run_dir / "config.yaml").write_text(yaml.safe_dump(plain(config), sort_keys=False))
-    return run_dir
-
-
-def config_from_checkpoint(state: dict[str, Any]) -> TrainConfig:
-    """The TrainConfig a checkpoint was trained with."""
-    return build_config(TrainConfig, state["config"], "the checkpoint's config")
-
-
-def run_training(config: TrainConfig, progress_fn: ProgressFn | None = None) -> Path:
-    """``hacl train``: a new run folder with config, TensorBoard scalars, checkpoints and report.md."""
-    trainer = Trainer(config)  # bad names and values fail here, before the run folder exists
-    run_dir = prepare_run_dir(config, resume=False)
-    trainer.train(config.iterations, run_dir, progress_fn)
-    write_report(run_dir, config, trainer.history)
-    return run_dir
-
-
-def resume_training(
-    run_dir: Path,
-    iterations: int | None = None,
-    progress_fn: ProgressFn | None = None,
-    max_minutes: float | None = None,
-) -> Path:
-    """``hacl train --resume RUN``: continue RUN from checkpoints/last.pt to ``iterations`` (default: the run's),
-    within ``max_minutes`` of this invocation (default: the run's budget, if it had one)."""
-    run_dir = Path(run_dir)
-    state = load_checkpoint(run_dir / "checkpoints" / "last.pt")
-    saved = config_from_checkpoint(state)
-    config = dataclasses.replace(
-        saved,
-        iterations=iterations or saved.iterations,
-        max_minutes=max_minutes if max_minutes is not None else saved.max_minutes,
-        log_dir=run_dir.parent,
-        run_name=run_dir.name,
-    )
-    trainer = Trainer(config)
-    prepare_run_dir(config, resume=True)
-    trainer.load(run_dir / "checkpoints" / "last.pt")
-    trainer.train(config.iterations, run_dir, progress_fn)
-    write_report(run_dir, config, trainer.history)
-    return run_dir

@@ -1,0 +1,64 @@
+"""``hacl train`` and ``hacl train --resume``: a run folder trained to its end, with its report."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from hacl.errors import HaclError, TrainingInterrupted
+from hacl.training.config import TrainConfig
+from hacl.training.report import write_report
+from hacl.training.run_folder import config_from_checkpoint, load_checkpoint, prepare_run_dir, run_checkpoint
+from hacl.training.trainer import Progress, ProgressFn, Trainer
+
+__all__ = ["Progress", "ProgressFn", "resume_training", "run_training"]
+
+
+def _train_and_report(trainer: Trainer, config: TrainConfig, run_dir: Path, progress_fn: ProgressFn | None) -> None:
+    """Train to the end (or the budget, or a signal), then write the report; a signal ends in TrainingInterrupted."""
+    trainer.train(config.iterations, run_dir, progress_fn)
+    write_report(run_dir, config, trainer.history)
+    if trainer.stop_requested is not None:
+        raise TrainingInterrupted(
+            f"{trainer.stop_requested} at iteration {trainer.iteration}: checkpoint and report written; "
+            f"`hacl train --resume {run_dir}` continues"
+        )
+
+
+def run_training(config: TrainConfig, progress_fn: ProgressFn | None = None) -> Path:
+    """``hacl train``: a new run folder with config, TensorBoard scalars, checkpoints and report.md."""
+    trainer = Trainer(config)  # bad names and values fail here, before the run folder exists
+    run_dir = prepare_run_dir(config, resume=False)
+    _train_and_report(trainer, config, run_dir, progress_fn)
+    return run_dir
+
+
+def resume_training(
+    run_dir: Path,
+    iterations: int | None = None,
+    progress_fn: ProgressFn | None = None,
+    max_minutes: float | None = None,
+) -> Path:
+    """``hacl train --resume RUN``: continue RUN from checkpoints/last.pt to ``iterations`` (default: the run's),
+    within ``max_minutes`` of this invocation (default: the run's budget, if it had one)."""
+    run_dir = Path(run_dir)
+    last = run_checkpoint(run_dir)
+    state = load_checkpoint(last)
+    saved = config_from_checkpoint(state, last)
+    config = dataclasses.replace(
+        saved,
+        iterations=iterations or saved.iterations,
+        max_minutes=max_minutes if max_minutes is not None else saved.max_minutes,
+        log_dir=run_dir.parent,
+        run_name=run_dir.name,
+    )
+    if config.iterations <= state["iteration"]:
+        raise HaclError(
+            f"nothing to do: {run_dir} is at iteration {state['iteration']} and --iterations is {config.iterations}"
+            " (pass a larger --iterations)"
+        )
+    trainer = Trainer(config)
+    prepare_run_dir(config, resume=True)
+    trainer.load(last)
+    _train_and_report(trainer, config, run_dir, progress_fn)
+    return run_dir

@@ -1,0 +1,178 @@
+"""Fault injection through the CLI (issue 13): every bad input, damaged checkpoint and misused folder is one
+line on stderr, no traceback, a non-zero exit, and the files that were there before are byte-identical.
+
+The cases run as ``hacl.cli.main`` calls inside one child Python (one import of torch and MuJoCo instead of
+one per case); each case's exit code and stderr come back as JSON.
+"""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import torch
+
+from hacl.errors import HaclError
+from hacl.training.run_folder import checkpoint_path, load_checkpoint, save_checkpoint
+
+TINY = ["--env.num-envs", "8", "--policy.hidden-dims", "16", "--ppo.num-steps-per-env", "4"]
+
+DRIVER = """
+import contextlib, io, json, sys, traceback
+from hacl.cli import main
+outcomes = []
+for args in json.loads(sys.argv[1]):
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):  # stdout stays: tyro writes its errors differently without it
+        try:
+            code = main(args)
+        except BaseException:
+            traceback.print_exc(file=err)
+            code = -1
+    outcomes.append([code, err.getvalue()])
+print(json.dumps(outcomes))
+"""
+
+
+def _snapshot(root):
+    return {p: p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def _run_cases(cases):
+    result = subprocess.run(
+        [sys.executable, "-c", DRIVER, json.dumps([args for args, _ in cases])],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    """A 2-iteration run folder and damaged copies of its checkpoint."""
+    from hacl.cli import main
+
+    root = tmp_path_factory.mktemp("faults")
+    assert main(["train", *TINY, "--iterations", "2", "--log-dir", str(root), "--run-name", "run"]) == 0
+    run = root / "run"
+    state = load_checkpoint(checkpoint_path(run))
+    damaged = {
+        "missing_key": {k: v for k, v in state.items() if k != "student"},
+        "wrong_shape": state | {"ppo": state["ppo"] | {"actor_state_dict": _reshaped(state["ppo"]["actor_state_dict"])}},
+        "wrong_type": state | {"config": state["config"] | {"iterations": "many"}},
+        "other_robot": state | {"robot": "go2"},
+    }
+    for name, broken in damaged.items():
+        (root / name / "checkpoints").mkdir(parents=True)
+        torch.save(broken, checkpoint_path(root / name))
+    (root / "leftovers").mkdir()
+    (root / "leftovers" / "notes.txt").write_text("someone's files")
+    (root / "a_file").write_text("not a folder")
+    (root / "export").mkdir()
+    (root / "export" / "policy.pt").write_bytes(b"an earlier export")
+    return root
+
+
+def _reshaped(weights):
+    first = next(iter(weights))
+    return weights | {first: torch.zeros(3, 3)}
+
+
+def test_every_fault_is_one_line_nonzero_and_touches_nothing(finished_run):
+    root = finished_run
+    run = str(root / "run")
+    logs = ["--log-dir", str(root)]
+    cases = [
+        # 1. memory
+        (["train", "--env.num-envs", "10000000", "--iterations", "3", *logs], "GiB available"),
+        # 3. tracebacks before
+        (["train", *TINY, *logs, "--curriculum.kappa", "abc"], "kappa"),
+        (["train", *TINY, *logs, "--ppo.num-mini-batches", "0"], "num_mini_batches"),
+        (["train", *TINY, *logs, "--ppo.num-learning-epochs", "0"], "num_learning_epochs"),
+        (["train", *TINY, *logs, "--policy.activation", "foo"], "activation"),
+        (["train", *TINY, *logs, "--ppo.learning-rate", "-1"], "learning_rate"),
+        (["train", *TINY, *logs, "--env.robot", "!!python/object/apply:os.system ['true']"], "unknown robot"),
+        (["train", "--resume", run, "--iterations", "abc"], "--iterations needs a positive int"),
+        (["play", run, "--video", str(root / "a_file" / "v.mp4")], "is in the way"),
+        (["eval", run, "--out", str(root / "a_file"), "--episodes", "1"], "is a file"),
+        (["eval", str(root / "missing_key")], "has no 'student'"),
+        (["eval", str(root / "wrong_shape")], "does not fit"),
+        (["train", "--resume", str(root / "wrong_shape"), "--iterations", "3"], "does not fit"),
+        (["eval", str(root / "wrong_type")], "iterations"),
+        # 4. nonsense accepted before
+        (["train", *TINY, *logs, "--env.action-clip", "-1"], "action_clip"),
+        (["play", run, "--vx", "nan"], "is not a command"),
+        (["play", run, "--vx", "inf"], "is not a command"),
+        (["play", run, "--vx", "1e9"], "is not a command"),
+        (["play", run, "--seconds", "0"], "seconds must lie in"),
+        (["play", run, "--seconds", "-1"], "seconds must lie in"),
+        (["eval", run, "--vx", "nan"], "is not a command"),
+        (["play", run, "--video", str(root / "v.mp4"), "--width", "0"], "width and height"),
+        (["eval", str(root / "other_robot")], "says robot 'go2'"),
+        # 5. folders
+        (["train", *TINY, *logs, "--run-name", "leftovers", "--iterations", "1"], "holds files but no checkpoint"),
+        (["train", *TINY, *logs, "--run-name", "run", "--iterations", "1"], "already holds a run"),
+        (["train", *TINY, *logs, "--run-name", "../../escaped"], "must be a folder name"),
+        (["export", run, "--out", str(root / "export")], "--force"),
+        # 6. silent no-ops
+        (["train", "--resume", run, "--preset", "cpu"], "--preset cannot change it"),
+        (["train", "--resume", run, "--iterations", "1"], "nothing to do"),
+        (["train", "--resume", run, "--iterations", "0"], "--iterations needs a positive int"),
+        # 8. misleading messages
+        (["eval", str(root / "run" / "report.md")], "is not a run folder (it is a file)"),
+    ]
+    before = _snapshot(root)
+    outcomes = _run_cases(cases)
+    for (args, says), (code, stderr) in zip(cases, outcomes, strict=True):
+        lines = stderr.strip().splitlines()
+        assert code not in (0, -1) and "Traceback" not in stderr, (args, stderr)
+        assert len(lines) == 1 and says in lines[0], (args, stderr)
+    assert _snapshot(root) == before
+    assert not (root.parent / "escaped").exists()
+
+
+def test_a_full_disk_during_a_save_keeps_the_previous_checkpoint_and_no_partial_file(tmp_path, monkeypatch):
+    path = tmp_path / "last.pt"
+    save_checkpoint({"iteration": 1}, path)
+    previous = path.read_bytes()
+
+    def fill_the_disk(obj, target):
+        with open(target, "wb") as f:
+            f.write(b"\0" * 4096)  # a partial file, then the disk is full
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(torch, "save", fill_the_disk)
+    with pytest.raises(HaclError, match="No space left on device.*previous checkpoint is kept"):
+        save_checkpoint({"iteration": 2}, path)
+    assert path.read_bytes() == previous
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["last.pt"]
+
+
+def test_ctrl_c_finishes_the_iteration_saves_and_resumes(tmp_path):
+    args = [*TINY, "--iterations", "500", "--save-interval", "1000", "--log-dir", str(tmp_path), "--run-name", "r"]
+    child = subprocess.Popen(
+        [sys.executable, "-m", "hacl.cli", "train", *args], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    )
+    try:
+        deadline = time.time() + 120
+        while not list(tmp_path.glob("r/events.out.tfevents.*")):
+            assert time.time() < deadline and child.poll() is None
+            time.sleep(0.05)
+        time.sleep(2.0)  # a few iterations in, none checkpointed (save interval 1000)
+        child.send_signal(signal.SIGINT)
+        _, stderr = child.communicate(timeout=120)
+    finally:
+        if child.poll() is None:
+            child.kill()
+    assert child.returncode == 130
+    assert "Traceback" not in stderr and "hacl: interrupted: SIGINT at iteration" in stderr
+    state = load_checkpoint(checkpoint_path(tmp_path / "r"))
+    assert 1 <= state["iteration"] < 500 and (tmp_path / "r" / "report.md").exists()
+    from hacl.cli import main
+
+    assert main(["train", "--resume", str(tmp_path / "r"), "--iterations", str(state["iteration"] + 1)]) == 0
+    assert load_checkpoint(checkpoint_path(tmp_path / "r"))["iteration"] == state["iteration"] + 1
