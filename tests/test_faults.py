@@ -62,7 +62,8 @@ def finished_run(tmp_path_factory):
     state = load_checkpoint(checkpoint_path(run))
     damaged = {
         "missing_key": {k: v for k, v in state.items() if k != "student"},
-        "wrong_shape": state | {"ppo": state["ppo"] | {"actor_state_dict": _reshaped(state["ppo"]["actor_state_dict"])}},
+        "wrong_shape": state
+        | {"ppo": state["ppo"] | {"actor_state_dict": _reshaped(state["ppo"]["actor_state_dict"])}},
         "wrong_type": state | {"config": state["config"] | {"iterations": "many"}},
         "other_robot": state | {"robot": "go2"},
     }
@@ -146,7 +147,7 @@ def test_a_full_disk_during_a_save_keeps_the_previous_checkpoint_and_no_partial_
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(torch, "save", fill_the_disk)
-    with pytest.raises(HaclError, match="No space left on device.*previous checkpoint is kept"):
+    with pytest.raises(HaclError, match=r"No space left on device.*previous checkpoint is kept"):
         save_checkpoint({"iteration": 2}, path)
     assert path.read_bytes() == previous
     assert sorted(p.name for p in tmp_path.iterdir()) == ["last.pt"]

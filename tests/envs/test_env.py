@@ -69,6 +69,13 @@ def test_added_mass_and_motor_strength_reach_the_model():
     assert len(set(env.parameters[:, 0])) == 2  # two envs, two frictions
 
 
+def test_a_restitution_above_one_is_refused():
+    from hacl.errors import HaclError
+
+    with pytest.raises(HaclError, match="restitution must lie in"):
+        RandomizationConfig(restitution=(0.0, 2.0))
+
+
 def test_the_payload_range_scales_with_the_robots_mass_unless_absolute():
     """The anchors' -1 .. 3 kg is for the Go1; a robot of half its mass draws -0.5 .. 1.5 kg."""
     half = GO1_MASS / 2

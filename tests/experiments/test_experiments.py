@@ -97,6 +97,18 @@ def test_a_failing_trial_is_retried_once_and_reported(tmp_path, monkeypatch):
     assert "## Failed runs" in (tmp_path / "table2" / "smoke" / "table.md").read_text()
 
 
+def test_a_crashed_trial_is_recorded_by_its_exception_and_place():
+    """Issue 13: a crash's record was the caret line of its traceback ("    ^")."""
+    from hacl.experiments.sweep import failure_line
+
+    try:
+        [1][0] / 0
+    except ZeroDivisionError as err:
+        line = failure_line(err)
+    assert line.startswith("ZeroDivisionError: division by zero (at test_experiments.py:")
+    assert failure_line(HaclError("bad option\nmore")) == "bad option"
+
+
 def test_local_and_ray_engines_give_the_same_table(tmp_path):
     pytest.importorskip("ray")
     local = run_experiment("fig3", ExperimentConfig(scale="smoke", out=tmp_path / "local", workers=2))

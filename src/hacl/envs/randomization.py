@@ -77,7 +77,7 @@ class RandomizationConfig:
                 raise HaclError(f"randomization.{name}: low {low} exceeds high {high}")
         if self.friction[0] <= 0 or self.motor_strength[0] <= 0 or self.kp_factor[0] <= 0:
             raise HaclError("randomization: friction, motor_strength and kp_factor must stay positive")
-        if not self.restitution[0] >= 0 and self.restitution[1] <= 1:
+        if not (self.restitution[0] >= 0 and self.restitution[1] <= 1):
             raise HaclError("randomization.restitution must lie in [0, 1]")
         if not 0 <= self.min_latency_steps <= self.max_latency_steps or self.com_offset < 0:
             raise HaclError("randomization: need 0 <= min_latency_steps <= max_latency_steps and com_offset >= 0")

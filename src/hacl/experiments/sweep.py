@@ -137,6 +137,17 @@ def _identity(config: dict[str, Any]) -> dict[str, Any]:
     return config
 
 
+def failure_line(err: BaseException) -> str:
+    """A trial's failure as one readable line: the message of a HaclError; otherwise the exception's type,
+    the first line of its message and where it was raised (file:line)."""
+    message = str(err).strip().splitlines()[0] if str(err).strip() else ""
+    if isinstance(err, HaclError):
+        return message
+    frames = traceback.extract_tb(err.__traceback__)
+    where = f" (at {Path(frames[-1].filename).name}:{frames[-1].lineno})" if frames else ""
+    return f"{type(err).__name__}: {message}{where}" if message else f"{type(err).__name__}{where}"
+
+
 def _attempt(trial: Trial) -> Outcome:
     """Run a trial with one retry; the error of the last attempt is kept."""
     error = ""
@@ -145,8 +156,7 @@ def _attempt(trial: Trial) -> Outcome:
             run_trial(trial)
             return Outcome(trial.name, True, attempt)
         except Exception as err:  # a trial's failure must not stop the sweep: it is reported instead
-            detail = str(err) if isinstance(err, HaclError) else traceback.format_exc(limit=3)
-            error = detail.strip().splitlines()[-1]
+            error = failure_line(err)
     return Outcome(trial.name, False, ATTEMPTS, error)
 
 
