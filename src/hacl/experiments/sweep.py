@@ -13,6 +13,7 @@ import concurrent.futures
 import dataclasses
 import json
 import multiprocessing
+import shutil
 import subprocess
 import traceback
 from dataclasses import dataclass
@@ -92,7 +93,7 @@ def commit() -> str:
 
 
 def trained_at(trial: Trial) -> str:
-    """The commit a trial's run was trained with (written beside its config when it started)."""
+    """The commit a trial's run was trained with (written once its first training invocation ended)."""
     path = trial.run_dir / "commit.txt"
     return path.read_text().strip() if path.exists() else "unknown"
 
@@ -122,10 +123,13 @@ def run_trial(trial: Trial) -> dict[str, Any]:
     if last.exists():
         if load_checkpoint(last)["iteration"] < train.iterations:
             resume_training(run_dir)
-    else:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        (run_dir / "commit.txt").write_text(commit() + "\n")
+    else:  # a trial folder without a checkpoint (killed before its first save) is the sweep's own: start over
+        if run_dir.exists():
+            shutil.rmtree(run_dir)
         run_training(train)
+    stamp = run_dir / "commit.txt"
+    if not stamp.exists():  # written after training starts: a new run's folder must hold no file before
+        stamp.write_text(commit() + "\n")
     return evaluate_run(run_dir, trial.evaluate)
 
 
