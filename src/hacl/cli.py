@@ -174,7 +174,7 @@ def _number_option(args: list[str], flag: str, kind: type[int] | type[float]) ->
         number = kind(value)
     except ValueError:
         number = 0
-    if number <= 0:
+    if not number > 0:  # also refuses nan
         raise HaclError(f"{flag} needs a positive {kind.__name__}, got '{value}'")
     return number
 

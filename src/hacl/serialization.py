@@ -29,10 +29,16 @@ def plain(value: Any) -> Any:
     return value
 
 
+def file_in_the_way(path: Path) -> Path | None:
+    """The first of ``path`` and its parents that exists but is not a folder (None if there is none)."""
+    path = Path(path)
+    return next((p for p in (path, *path.parents) if p.exists() and not p.is_dir()), None)
+
+
 def make_output_folder(path: Path) -> Path:
     """Create ``path`` as a folder (parents included), or one line saying why it cannot be one."""
     path = Path(path)
-    blocker = next((p for p in (path, *path.parents) if p.exists() and not p.is_dir()), None)
+    blocker = file_in_the_way(path)
     if blocker is not None:
         raise HaclError(f"cannot write into {path}: {blocker} is a file")
     try:

@@ -21,6 +21,7 @@ from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.terrains import TERRAINS
 from hacl.errors import HaclError
 from hacl.evaluation.evaluate import check_commands, eval_env_config
+from hacl.serialization import file_in_the_way
 from hacl.training.policies import load_policies
 from hacl.training.run_folder import run_checkpoint
 
@@ -61,7 +62,7 @@ class PlayConfig:
                 raise HaclError(
                     f"play: a video needs width and height >= 16 and fps >= 1, got {self.width}x{self.height}"
                 )
-            blocker = next((p for p in self.video.parents if p.exists() and not p.is_dir()), None)
+            blocker = file_in_the_way(self.video.parent)
             if blocker is not None or self.video.is_dir():
                 raise HaclError(f"play: cannot write the video {self.video}: {blocker or self.video} is in the way")
 

@@ -120,7 +120,7 @@ class TrainConfig:
             raise HaclError(f"curriculum '{sampler_name(self.curriculum)}' cannot train a policy")
         if self.iterations < 1 or self.save_interval < 1:
             raise HaclError("iterations and save_interval must be >= 1")
-        if self.max_minutes is not None and self.max_minutes <= 0:
+        if self.max_minutes is not None and not self.max_minutes > 0:  # nan too
             raise HaclError(f"max_minutes must be positive, got {self.max_minutes}")
         for name, dims in (
             ("policy.hidden_dims", self.policy.hidden_dims),

@@ -219,7 +219,8 @@ class Trainer:
         self.alg.train_mode()
         steps = self.config.ppo.num_steps_per_env
         began = time.perf_counter()
-        deadline = began + 60 * (self.config.max_minutes or float("inf"))
+        budget = None if self.config.max_minutes is None else 60 * self.config.max_minutes
+        deadline = began + (budget if budget is not None else float("inf"))
         wall_before = self.history[-1].get("perf/wall_s", 0.0) if self.history else 0.0
         with self._stop_on_signals():
             while self.iteration < until:
@@ -254,7 +255,6 @@ class Trainer:
                     for key, value in metrics.items():
                         writer.add_scalar(key, value, self.iteration)
                 if progress_fn is not None:
-                    budget = None if self.config.max_minutes is None else 60 * self.config.max_minutes
                     progress_fn(Progress(self.iteration, until, metrics, time.perf_counter() - began, budget))
                 stop = time.perf_counter() >= deadline or self.stop_requested is not None
                 if run_dir is not None and (
