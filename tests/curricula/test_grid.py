@@ -93,6 +93,27 @@ def test_expansion_by_hand():
     assert exp.half_width[0] == pytest.approx(2.0)
 
 
+@pytest.mark.parametrize("judged_on", ["core", "edge"])
+def test_vx_is_judged_away_from_the_corners_of_the_other_axes(judged_on):
+    """At box 1.5 / 1.0 / 2.5 the default judges vx on edge cells within the initial vy/wz box: corners
+    (vy 1, wz 2.5) that fail do not hold the forward speed back; with 'edge' they do."""
+    grid = CommandGrid()
+    exp = RangeExpansion(grid, ExpansionConfig(min_episodes=50, judged_on=judged_on))
+    exp.half_width = np.array([1.5, 1.0, 2.5])
+    exp._set_frontier()
+    vx_frontier = grid.frontier_masks(exp.half_width, grid.initial if judged_on == "core" else None)[0]
+    centres = grid.centers[vx_frontier]
+    if judged_on == "core":
+        assert np.all(np.abs(centres[:, 1]) < 0.5 + grid.cell_width[1]) and np.all(
+            np.abs(centres[:, 2]) < 1.0 + grid.cell_width[2]
+        )
+    core = grid.bin_of(np.array([[1.45, 0.1, 0.3]]))[0]
+    corner = grid.bin_of(np.array([[1.45, 0.9, 2.4]]))[0]
+    lin = np.r_[np.full(60, 0.9), np.full(40, 0.3)]  # edge mean 0.66, core mean 0.9
+    exp.observe(np.r_[np.full(60, core), np.full(40, corner)], lin, np.full(100, 0.9))
+    assert (exp.half_width[0] == 2.0) == (judged_on == "core")
+
+
 def test_events_off_the_frontier_do_not_count():
     grid = CommandGrid(GridConfig(limits=(3.0, 1.0, 1.0), bins=(6, 2, 2), initial=(1.5, 1.0, 1.0)))
     exp = RangeExpansion(grid, ExpansionConfig(min_episodes=5))

@@ -118,6 +118,7 @@ def test_leaky_rule_temperature_and_frontier_floor_by_hand():
         alpha=0.75,
         kappa=0.2,
         leak=0.2,
+        ranking="absolute",
         temperature=0.25,
         frontier_floor=0.5,
         eps=1e-3,
@@ -143,6 +144,26 @@ def test_leaky_rule_temperature_and_frontier_floor_by_hand():
     rest = ~frontier
     expected[rest] *= (1 - expected[frontier].sum()) / expected[rest].sum()
     np.testing.assert_allclose(c.probabilities(), expected)
+
+
+def test_spread_ranking_by_hand_and_invariant_to_the_level_of_the_returns():
+    """pi ∝ exp(z / T) over the active cells: the same shape whether every bin is predicted 0.9 +- 0.05 or
+    0.5 +- 0.05 (what keeps pi_meta shaped once the whole box is tracked)."""
+    grid = GridConfig(limits=(2.0, 1.0, 1.0), bins=(8, 2, 2), initial=(1.0, 1.0, 1.0))
+    shapes = []
+    for level in (0.9, 0.5):
+        c = make_curriculum("hacl", grid=grid, spread_temperature=0.5, frontier_floor=0.0, expansion=NO_EXPANSION)
+        n = c.grid.num_bins
+        predicted = level + 0.05 * np.cos(np.arange(n, dtype=np.float64))
+        _with_fixed_scores(c, np.stack([predicted, predicted], axis=1))
+        active = c.grid.active_mask(c.half_width)
+        c.update([int(np.flatnonzero(active)[0])], [0.5], [0.5])
+        w = c.weights[active]
+        expected = np.exp((w - w.mean()) / w.std() / 0.5)
+        expected *= c.volume()[active]
+        np.testing.assert_allclose(c.probabilities()[active], expected / expected.sum())
+        shapes.append(c.probabilities())
+    np.testing.assert_allclose(shapes[0], shapes[1], rtol=1e-9)
 
 
 def _forward_rewards(commands, rng):

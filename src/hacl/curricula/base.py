@@ -130,20 +130,24 @@ class Curriculum(ABC):
         """Per cell, the volume of ``cell ∩ active box`` (0 outside it): the weights of a uniform draw."""
         return self.grid.overlap_volume(self.half_width)
 
+    def frontier(self) -> np.ndarray:
+        """Mask of the cells on the box's edge along an axis that can still grow (what eq. 10 would judge)."""
+        return self.grid.open_frontier(self.half_width)
+
     def stats(self) -> dict[str, float]:
         """Scalars for logging: active box, how alive the sampling distribution is, counters, sampler's own.
 
         ``entropy_normalised`` is ``H(p) / log(active cells)`` (1: uniform over the cells); ``density_ratio``
         the largest over the smallest draw density ``p / |cell ∩ box|`` over the cells that can be
-        drawn (1: uniform in the box); ``frontier_draw_share`` the probability that a draw lands in a cell
-        on the box's edge along an axis that can still grow (:meth:`CommandGrid.open_frontier`), next to
+        drawn (1: uniform in the box); ``frontier_draw_share`` the probability that a draw lands in a
+        :meth:`frontier` cell, next to
         ``frontier_volume_share``, the share of the box's volume those cells hold.
         """
         p = self.probabilities()
         volume = self.volume()
         active = volume > 0
         n_active = int(active.sum())
-        frontier = self.grid.open_frontier(self.half_width)
+        frontier = self.frontier()
         drawn = p > 0
         density = p[drawn] / volume[drawn]
         out = {f"{axis}_max": float(a) for axis, a in zip(AXES, self.half_width, strict=True)}

@@ -3,15 +3,18 @@
 ``v_max <- min(v_max + (dv, dv, dw), V)`` on a success. The paper does not say what the success is
 measured on, and its Fig. 3 shows vx, vy and wz growing at different rates, which one joint rule cannot
 produce. So each axis is judged on its own frontier: the active cells that hold the box's edge on that
-axis. Events that land in them are accumulated; once ``min_episodes`` of them have arrived the axis
-grows if their mean ``r_lin`` and mean ``r_ang`` both beat the thresholds (Margolis et al.: 0.8 and
-0.5), and the window starts again either way.
+axis, by default only where the two other axes stay inside the initial box (``judged_on="core"``: a
+faster vx is judged at modest sideways and turn commands, not at the box's corners, where a Go1 at
+vx 1.5, vy 1, wz 2.5 never tracks 0.8 and the box stalled for 270 iterations with ``"edge"``). Events that
+land in them are accumulated; once ``min_episodes`` of them have arrived the axis grows if their mean
+``r_lin`` and mean ``r_ang`` both beat the thresholds (Margolis et al.: 0.8 and 0.5), and the window
+starts again either way.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -31,10 +34,15 @@ class ExpansionConfig:
     """Mean frontier r_ang above which an axis grows (Margolis et al.: 0.5)."""
     min_episodes: int = 50
     """Frontier episodes per axis averaged for one decision (the update window)."""
+    judged_on: Literal["core", "edge"] = "core"
+    """An axis's frontier: its edge cells within the initial box on the other axes ('core'), or all of them
+    ('edge', corners included)."""
 
     def __post_init__(self) -> None:
         if self.min_episodes < 1:
             raise HaclError(f"expansion.min_episodes must be >= 1, got {self.min_episodes}")
+        if self.judged_on not in ("core", "edge"):
+            raise HaclError(f"expansion.judged_on must be 'core' or 'edge', got {self.judged_on!r}")
 
 
 class RangeExpansion:
@@ -71,8 +79,9 @@ class RangeExpansion:
 
     def _set_frontier(self) -> None:
         """Recompute the frontier masks of the current box (only when it changes: samplers read them per draw)."""
-        self._frontier = self.grid.frontier_masks(self.half_width)
-        self.open_frontier = self.grid.open_frontier(self.half_width)
+        core = self.grid.initial if self.config.judged_on == "core" else None
+        self._frontier = self.grid.frontier_masks(self.half_width, core)
+        self.open_frontier = self.grid.open_frontier(self.half_width, core)
         """Cells on the edge of an axis that can still grow: where eq. 10's next decisions are judged."""
 
     def state_dict(self) -> dict:
@@ -104,6 +113,10 @@ class ExpandingCurriculum(Curriculum):
     def active(self) -> np.ndarray:
         """Mask of the cells that meet the active box."""
         return self.grid.active_mask(self.half_width)
+
+    def frontier(self) -> np.ndarray:
+        """The cells eq. 10 judges (by ``expansion.judged_on``)."""
+        return self.expansion.open_frontier
 
     def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         raise NotImplementedError

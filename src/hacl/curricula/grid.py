@@ -74,19 +74,29 @@ class CommandGrid:
         extent = np.minimum(self.cell_high, a) - np.maximum(self.cell_low, -a)
         return np.prod(np.clip(extent, 0.0, None), axis=1)
 
-    def frontier_masks(self, half_width: np.ndarray) -> np.ndarray:
-        """(3, N): for each axis, the active cells that hold the active box's edge on that axis."""
+    def frontier_masks(self, half_width: np.ndarray, core: np.ndarray | None = None) -> np.ndarray:
+        """(3, N): for each axis, the active cells that hold the active box's edge on that axis; with ``core``
+        (half-widths), only those that also meet ``(-core, core)`` on the two other axes."""
         a = np.asarray(half_width)
         active = self.active_mask(a)
         on_edge = (self.cell_high >= a) | (self.cell_low <= -a)  # (N, 3)
-        return (on_edge & active[:, None]).T
+        masks = on_edge & active[:, None]
+        if core is not None:
+            c = np.asarray(core)
+            in_core = (self.cell_low < c) & (self.cell_high > -c)  # (N, 3)
+            for axis in range(3):
+                others = [b for b in range(3) if b != axis]
+                masks[:, axis] &= in_core[:, others].all(axis=1)
+        return masks.T
 
-    def open_frontier(self, half_width: np.ndarray) -> np.ndarray:
-        """The active cells on the box's edge along an axis that can still grow (below its limit): where eq. 10
-        judges the next expansion, and what every sampler's frontier diagnostics count."""
+    def open_frontier(self, half_width: np.ndarray, core: np.ndarray | None = None) -> np.ndarray:
+        """The frontier cells (:meth:`frontier_masks`) of the axes that can still grow (below their limit): where
+        eq. 10 judges the next expansion, and what every sampler's frontier diagnostics count."""
         a = np.asarray(half_width)
         open_axes = a < self.limits
-        return self.frontier_masks(a)[open_axes].any(axis=0) if open_axes.any() else np.zeros(self.num_bins, bool)
+        if not open_axes.any():
+            return np.zeros(self.num_bins, bool)
+        return self.frontier_masks(a, core)[open_axes].any(axis=0)
 
     def sample_in_cells(self, bin_ids: np.ndarray, half_width: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """A command per bin, uniform in ``cell ∩ active box`` (eq. 9). Shape (n, 3), float32."""

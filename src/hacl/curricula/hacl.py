@@ -16,8 +16,9 @@ rewards lie in [0, 1]: every bin reaches 1 within ``1 / (kappa u)`` updates and 
 uniform, so the history stops mattering. The default reading, ``"leaky"``, is the paper's text ("chooses
 the bins with the highest predicted return while ignoring the low-return bins"):
 ``w <- clip((1 - lambda) w + kappa u, 0, 1)`` has the fixed point ``kappa u / lambda`` (``= u`` at the
-defaults), so ``pi_meta`` ranks bins by predicted return for the whole run, sharpened by a temperature,
-``pi ∝ (w + eps)^(1 / T)``; and a floor on the open frontier cells (a share of what uniform sampling
+defaults), so ``pi_meta`` ranks bins by predicted return for the whole run: ``pi ∝ exp(z / T)``, ``z`` the
+weight relative to the spread of the active weights (``ranking="spread"``; ``"absolute"``,
+``pi ∝ (w + eps)^(1 / T)``, turns uniform once every bin is predicted high); and a floor on the open frontier cells (a share of what uniform sampling
 would give them) keeps the frontier that eq. 10 judges from starving. ``"centered"``
 (``u - mean_active(u)``) is kept for comparison. docs/curricula.md has the measurements that chose the default.
 """
@@ -39,6 +40,7 @@ from hacl.errors import HaclError
 
 PredictorName = Literal["rnn", "lstm", "gru", "mlp", "cnn"]
 WEIGHT_RULES = ("leaky", "paper", "centered")
+RANKINGS = ("spread", "absolute")
 
 
 @dataclass(frozen=True)
@@ -58,9 +60,15 @@ class HACLConfig:
     'paper': eq. 7 as printed (weights only rise; pi turns uniform); 'centered': u minus its active mean."""
     leak: float = 0.2
     """lambda of the leaky rule: the weights follow kappa u / lambda (= u at kappa = lambda = 0.2)."""
+    ranking: Literal["spread", "absolute"] = "spread"
+    """Leaky rule, how weights become pi_meta: 'spread' ranks a bin by its weight relative to the spread over the
+    active cells, pi ∝ exp(z / spread_temperature) with z the weight's z-score, so pi_meta stays shaped when
+    every predicted return is high (default); 'absolute', pi ∝ (w + eps)^(1 / temperature), flattens then."""
+    spread_temperature: float = 1.0
+    """'spread' ranking: a bin one standard deviation above the active mean is drawn e^(1/T) as often."""
     temperature: float = 0.1
-    """Leaky rule: pi ∝ (w + eps)^(1 / temperature); below 1 sharpens the ranking by predicted return (0.1 was
-    chosen on the Go1: it keeps pi_meta shaped after the box first grows, where 0.25 turned nearly uniform)."""
+    """'absolute' ranking: pi ∝ (w + eps)^(1 / temperature); below 1 sharpens the ranking by predicted return
+    (0.1 was chosen on the Go1: it keeps pi_meta shaped after the box first grows, where 0.25 turned uniform)."""
     frontier_floor: float = 0.5
     """Leaky rule: an open frontier cell (where eq. 10 judges) is drawn at least this fraction as often as
     under uniform sampling of the box, whatever its predicted return."""
@@ -90,9 +98,12 @@ class HACLConfig:
             raise HaclError(f"unknown weight_rule '{self.weight_rule}' (known: {', '.join(WEIGHT_RULES)})")
         if not 0.0 <= self.alpha <= 1.0:
             raise HaclError(f"hacl.alpha must lie in [0, 1], got {self.alpha}")
-        if self.kappa <= 0 or self.eps <= 0 or self.temperature <= 0:
+        if self.ranking not in RANKINGS:
+            raise HaclError(f"unknown ranking '{self.ranking}' (known: {', '.join(RANKINGS)})")
+        if min(self.kappa, self.eps, self.temperature, self.spread_temperature) <= 0:
             raise HaclError(
-                f"hacl.kappa, eps and temperature must be positive, got {self.kappa}, {self.eps}, {self.temperature}"
+                f"hacl.kappa, eps, temperature and spread_temperature must be positive, got {self.kappa}, "
+                f"{self.eps}, {self.temperature}, {self.spread_temperature}"
             )
         if not 0.0 < self.leak <= 1.0 or not 0.0 <= self.frontier_floor <= 1.0:
             raise HaclError(
@@ -191,7 +202,7 @@ class HAGreedy:
         cfg = self.config
         if cfg.weight_rule != "leaky":
             return normalise(self.weights, volume, cfg.eps)
-        p = normalise((self.weights + cfg.eps) ** (1.0 / cfg.temperature), volume)
+        p = normalise(self._ranked(volume > 0), volume)
         floor = cfg.frontier_floor * volume / volume.sum()
         raised = frontier & (p < floor)
         if not raised.any():
@@ -202,6 +213,17 @@ class HAGreedy:
         if excess < p[rest].sum():  # take the frontier's top-up from the other cells, in proportion
             p[rest] *= 1.0 - excess / p[rest].sum()
         return p / p.sum()
+
+    def _ranked(self, active: np.ndarray) -> np.ndarray:
+        """The leaky rule's unnormalised draw weights of the active bins (0 elsewhere), by ``ranking``."""
+        cfg, w = self.config, self.weights
+        if cfg.ranking == "absolute":
+            return np.where(active, (w + cfg.eps) ** (1.0 / cfg.temperature), 0.0)
+        spread = w[active].std() if active.any() else 0.0
+        if spread <= 0.0:  # all equal (before the first update): uniform by volume
+            return active.astype(np.float64)
+        z = (w - w[active].max()) / spread
+        return np.where(active, np.exp(z / cfg.spread_temperature), 0.0)
 
     def state_dict(self) -> dict[str, Any]:
         return {
@@ -237,7 +259,7 @@ class HACL(ExpandingCurriculum):
         return self.sampler.weights
 
     def probabilities(self) -> np.ndarray:
-        return self.sampler.probabilities(self.volume(), self.expansion.open_frontier)
+        return self.sampler.probabilities(self.volume(), self.frontier())
 
     def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         active = self.active
@@ -274,7 +296,7 @@ class HACL(ExpandingCurriculum):
             "predictor_loss": self.predictor.last_loss,
         }
         if self.twin is not None:
-            q = self.twin.probabilities(volume, self.expansion.open_frontier)
+            q = self.twin.probabilities(volume, self.frontier())
             support = p > 0
             out["kl_compare_predictor"] = float(np.sum(p[support] * np.log(p[support] / q[support])))
         return out
