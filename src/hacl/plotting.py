@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import csv
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -18,12 +19,13 @@ def series(history: list[dict[str, float]], key: str) -> np.ndarray:
     return np.array([h.get(key, np.nan) for h in history], dtype=np.float64)
 
 
-def write_csv(path: Path, columns: dict[str, Sequence[float]]) -> None:
-    """Columns of equal length as a CSV (the data of a plot)."""
+def write_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
+    """Rows as a CSV whose header is every key in order of first appearance (a missing value is empty)."""
+    keys = list(dict.fromkeys(k for row in rows for k in row))
     with path.open("w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(columns)
-        writer.writerows(zip(*columns.values(), strict=True))
+        writer = csv.DictWriter(f, keys)
+        writer.writeheader()
+        writer.writerows(rows)
 
 
 def save_figure(fig, path: Path, data: dict[str, Sequence[float]]) -> None:
@@ -31,4 +33,6 @@ def save_figure(fig, path: Path, data: dict[str, Sequence[float]]) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    write_csv(path.with_suffix(".csv"), data)
+    names = list(data)
+    rows = [dict(zip(names, values, strict=True)) for values in zip(*data.values(), strict=True)]
+    write_csv(path.with_suffix(".csv"), rows)

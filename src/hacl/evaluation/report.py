@@ -11,7 +11,7 @@ import numpy as np
 from hacl.curricula.base import Curriculum, curriculum_label
 from hacl.evaluation import metrics, plots
 from hacl.evaluation.evaluate import METRICS, TRANSFER_CONDITIONS, EvalConfig, evaluate_policy, summarize, write_json
-from hacl.evaluation.statistics import mean_ci
+from hacl.evaluation.statistics import format_ci, mean_ci
 from hacl.serialization import make_output_folder, plain
 from hacl.training.config import TrainConfig
 from hacl.training.policies import load_policies
@@ -95,12 +95,8 @@ def checkpoint_curricula(run_dir: Path, config: TrainConfig, count: int = 4) -> 
 
 
 def _cell(row: dict[str, float], name: str, digits: int = 2) -> str:
-    mean, half = row.get(name, float("nan")), row.get(f"{name}_ci", float("nan"))
-    if not math.isfinite(mean):
-        return "–"
-    if row.get(f"{name}_n") == 1:
-        return f"{mean:.{digits}f} (n=1)"
-    return f"{mean:.{digits}f} ± {half:.{digits}f}" if math.isfinite(half) else f"{mean:.{digits}f}"
+    n = 1 if row.get(f"{name}_n") == 1 else None
+    return format_ci(row.get(name, math.nan), row.get(f"{name}_ci", math.nan), digits, n)
 
 
 def _success(row: dict[str, float]) -> str:

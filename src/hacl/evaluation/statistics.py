@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+
 import numpy as np
 from scipy import stats
 
@@ -25,3 +28,31 @@ def proportion_ci(successes: int, trials: int, confidence: float = 0.95) -> tupl
     centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
     half = z * np.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / (1 + z * z / trials)
     return float(max(centre - half, 0.0)), float(min(centre + half, 1.0))
+
+
+def finite_mean(values: Sequence[float] | np.ndarray) -> float:
+    """Mean of the finite values; NaN when there are none."""
+    x = np.asarray(values, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    return float(x.mean()) if len(x) else math.nan
+
+
+def format_ci(mean: float, half: float, digits: int = 2, n: int | None = None) -> str:
+    """How hacl prints a mean and its CI: ``mean ± half``; ``mean`` alone for one value (n = 1) or no CI;
+    ``–`` for no value; with ``n``, `` (n=…)`` after it."""
+    if not math.isfinite(mean):
+        text = "–"
+    elif n == 1 or not math.isfinite(half):
+        text = f"{mean:.{digits}f}"
+    else:
+        text = f"{mean:.{digits}f} ± {half:.{digits}f}"
+    return text if n is None else f"{text} (n={n})"
+
+
+def summarise(values: Sequence[float], digits: int = 2) -> str:
+    """``mean ± CI (n)`` over the finite values (seeds, runs)."""
+    x = np.asarray(values, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if len(x) == 0:
+        return format_ci(math.nan, math.nan, digits, 0)
+    return format_ci(*mean_ci(x), digits, len(x))

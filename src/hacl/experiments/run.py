@@ -8,7 +8,6 @@ exit non-zero after everything else is written.
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import os
@@ -24,13 +23,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from hacl.curricula.base import sampler_name
 from hacl.errors import HaclError
-from hacl.evaluation.report import top_speed
-from hacl.evaluation.statistics import mean_ci
+from hacl.evaluation.statistics import finite_mean, summarise
 from hacl.experiments import definitions
+from hacl.experiments.records import RunRecord, run_record
 from hacl.experiments.sweep import LocalEngine, Outcome, RayEngine, Trial, commit, is_done, trained_at
-from hacl.plotting import series
+from hacl.plotting import series, write_csv
 from hacl.training.run_folder import checkpoint_path, load_checkpoint
 
 GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum", "fig4": "bins", "morphology": "robot"}
@@ -87,9 +85,9 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     out = Path(config.out) / name / config.scale
     out.mkdir(parents=True, exist_ok=True)
     histories = {t.name: load_checkpoint(checkpoint_path(t.run_dir))["history"] for t in trials if is_done(t)}
-    rows = [trial_row(name, config.scale, t, histories[t.name]) for t in trials if t.name in histories]
+    rows = [trial_record(name, config.scale, t, histories[t.name]) for t in trials if t.name in histories]
     failed = [o for o in outcomes.values() if not o.ok]
-    write_csv(out / "results.csv", rows)
+    write_csv(out / "results.csv", [r.csv_row() for r in rows])
     (out / "table.md").write_text(table_markdown(name, config.scale, rows, failed, len(pending), wall))
     plot_experiment(name, histories, rows, out)
     runs = {
@@ -116,79 +114,17 @@ def _outcome(trial: Trial, outcomes: dict[str, Outcome]) -> dict[str, Any]:
     return {"ok": True, "reused": True}
 
 
-def _command_row(rows: list[dict[str, float]], vx: float = 0.0, wz: float = 0.0) -> dict[str, float]:
-    return next((r for r in rows if r["vx_command"] == vx and r["wz_command"] == wz), {})
+def trial_record(name: str, scale: str, trial: Trial, history: list[dict[str, float]]) -> RunRecord:
+    """One run's record, from its spec and ``eval.json``."""
+    evaluation = json.loads((trial.run_dir / "eval" / "eval.json").read_text())
+    return run_record(trial.name, definitions.spec_of(trial.name, name, scale), evaluation, history)
 
 
-def trial_row(name: str, scale: str, trial: Trial, history: list[dict[str, float]]) -> dict[str, Any]:
-    """One run's numbers: its spec, the metrics at the top commands, how far its command box grew."""
-    spec = definitions.spec_of(trial.name, name, scale)
-    result = json.loads((trial.run_dir / "eval" / "eval.json").read_text())
-    flat = next(iter(result["results"].values()))["nominal"]
-    vx_top = max(r["vx_command"] for r in flat)
-    wz_top = max(r["wz_command"] for r in flat)
-    at_top = _command_row(flat, vx=vx_top)
-    row: dict[str, Any] = {
-        "run": trial.name,
-        "curriculum": sampler_name(spec.curriculum),
-        "predictor": getattr(spec.curriculum, "predictor", ""),
-        "robot": spec.robot,
-        "bins": int(np.prod(spec.bins)),
-        "seed": spec.seed,
-        "iterations": result["iteration"],
-        "vx_command_top": vx_top,
-        "vx_at_top": at_top.get("vx_achieved", math.nan),
-        "success_at_top": at_top.get("success", math.nan),
-        "S_at_top": at_top.get("stability", math.nan),
-        "CoT_at_top": at_top.get("cost_of_transport", math.nan),
-        "wz_command_top": wz_top,
-        "wz_at_top": _command_row(flat, wz=wz_top).get("wz_achieved", math.nan),
-        "top_speed": top_speed(flat).get("vx_achieved", math.nan),
-        "vx_max_reached": float(np.nanmax(series(history, "curriculum/vx_max"))),
-        "r_lin_last": history[-1].get("episode/r_lin", math.nan),
-        "train_minutes": history[-1].get("perf/wall_s", math.nan) / 60,
-    }
-    for r in flat:  # every forward command, for the tracking table
-        if r["wz_command"] == 0:
-            row[f"tracking_vx_{r['vx_command']:g}"] = r["vx_achieved"]
-            row[f"tracking_success_{r['vx_command']:g}"] = r["success"]
-    for terrain, conditions in result["results"].items():
-        top = top_speed(conditions["nominal"])
-        row[f"top_speed_{terrain}"] = top.get("vx_achieved", math.nan)
-        row[f"success_at_top_speed_{terrain}"] = top.get("success", math.nan)
-        row[f"drift_at_top_speed_{terrain}"] = top.get("lateral_drift_m", math.nan)
-    return row
-
-
-def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    keys = list(dict.fromkeys(k for r in rows for k in r))
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, keys)
-        writer.writeheader()
-        writer.writerows(rows)
-
-
-def grouped(rows: list[dict[str, Any]], key: str) -> dict[Any, list[dict[str, Any]]]:
-    groups: dict[Any, list[dict[str, Any]]] = defaultdict(list)
-    for row in rows:
-        groups[row[key]].append(row)
+def grouped(records: list[RunRecord], key: str) -> dict[Any, list[RunRecord]]:
+    groups: dict[Any, list[RunRecord]] = defaultdict(list)
+    for record in records:
+        groups[getattr(record, key)].append(record)
     return dict(groups)
-
-
-def finite_mean(values: list[float] | np.ndarray) -> float:
-    """Mean of the finite values; NaN when there are none."""
-    finite = np.asarray(values, dtype=np.float64)
-    finite = finite[np.isfinite(finite)]
-    return float(finite.mean()) if len(finite) else math.nan
-
-
-def cell(values: list[float], digits: int = 2) -> str:
-    """``mean ± CI (n)`` of the finite values."""
-    finite = np.array([v for v in values if isinstance(v, int | float) and math.isfinite(v)])
-    if len(finite) == 0:
-        return f"– (n=0/{len(values)})"
-    mean, half = mean_ci(finite)
-    return f"{mean:.{digits}f} ± {half:.{digits}f} (n={len(finite)})"
 
 
 def _paper(value: Any, digits: int = 2) -> str:
@@ -196,7 +132,7 @@ def _paper(value: Any, digits: int = 2) -> str:
 
 
 def table_markdown(
-    name: str, scale: str, rows: list[dict[str, Any]], failed: list[Outcome], trained: int, wall: float
+    name: str, scale: str, rows: list[RunRecord], failed: list[Outcome], trained: int, wall: float
 ) -> str:
     info = definitions.SCALES[scale]
     lines = [
@@ -215,7 +151,7 @@ def table_markdown(
     if name in ("table2", "table3", "fig3", "fig4", "morphology"):
         key = GROUP_BY[name]
         paper = {"table2": definitions.PAPER_TABLE2, "table3": definitions.PAPER_TABLE3}.get(name, {})
-        vx_top = rows[0]["vx_command_top"] if rows else 7.0
+        vx_top = rows[0].vx_command_top if rows else 7.0
         head = f"| {key} | vx at {vx_top:g} m/s (paper) | vx at {vx_top:g} m/s | vx at 6 m/s | top speed | "
         head += "success at top cmd | S (paper) | S | CoT | box vx_max reached | training (min) |"
         lines += [head, "|" + " --- |" * 11]
@@ -223,29 +159,29 @@ def table_markdown(
             ref = paper.get(group, {})
             lines.append(
                 f"| {ref.get('label', group)} | {_paper(ref.get('vx_at_7'))} "
-                f"| {cell([r['vx_at_top'] for r in members])} "
-                f"| {cell([r.get('tracking_vx_6', math.nan) for r in members])} "
-                f"| {cell([r['top_speed'] for r in members])} "
-                f"| {cell([r['success_at_top'] for r in members])} | {_paper(ref.get('S'))} "
-                f"| {cell([r['S_at_top'] for r in members], 3)} | {cell([r['CoT_at_top'] for r in members])} "
-                f"| {cell([r['vx_max_reached'] for r in members], 1)} "
-                f"| {cell([r['train_minutes'] for r in members], 1)} |"
+                f"| {summarise([r.vx_at_top for r in members])} "
+                f"| {summarise([r.tracking_at(6.0).vx_achieved for r in members])} "
+                f"| {summarise([r.top_speed for r in members])} "
+                f"| {summarise([r.success_at_top for r in members])} | {_paper(ref.get('S'))} "
+                f"| {summarise([r.S_at_top for r in members], 3)} | {summarise([r.CoT_at_top for r in members])} "
+                f"| {summarise([r.vx_max_reached for r in members], 1)} "
+                f"| {summarise([r.train_minutes for r in members], 1)} |"
             )
         lines += tracking_markdown(rows, key)
     if name == "terrain":
-        terrains = [k.removeprefix("top_speed_") for k in rows[0] if k.startswith("top_speed_")] if rows else []
-        flat = [r.get("top_speed_flat", math.nan) for r in rows]
+        terrains = [t.terrain for t in rows[0].terrains] if rows else []
+        flat = [r.terrain("flat").top_speed for r in rows]
         lines += [
             "| terrain | top speed (m/s) | vs flat | success at top speed | lateral drift (m) |",
             "|" + " --- |" * 5,
         ]
         for terrain in terrains:
-            speeds = [r[f"top_speed_{terrain}"] for r in rows]
+            tops = [r.terrain(terrain) for r in rows]
+            speeds = [t.top_speed for t in tops]
             ratio = [s / f if f else math.nan for s, f in zip(speeds, flat, strict=True)]
             lines.append(
-                f"| {terrain} | {cell(speeds)} | {cell([100 * x for x in ratio], 0)} % "
-                f"| {cell([r[f'success_at_top_speed_{terrain}'] for r in rows])} "
-                f"| {cell([r[f'drift_at_top_speed_{terrain}'] for r in rows])} |"
+                f"| {terrain} | {summarise(speeds)} | {summarise([100 * x for x in ratio], 0)} % "
+                f"| {summarise([t.success for t in tops])} | {summarise([t.lateral_drift_m for t in tops])} |"
             )
     if failed:
         lines += ["", "## Failed runs (after one retry)", ""] + [f"- `{o.name}`: {o.error}" for o in failed]
@@ -253,9 +189,9 @@ def table_markdown(
     return "\n".join(lines)
 
 
-def tracking_markdown(rows: list[dict[str, Any]], key: str) -> list[str]:
+def tracking_markdown(rows: list[RunRecord], key: str) -> list[str]:
     """Achieved vx and success at every forward command, per group: the whole sweep, not only its top."""
-    commands = sorted({float(k.removeprefix("tracking_vx_")) for r in rows for k in r if k.startswith("tracking_vx_")})
+    commands = sorted({t.vx_command for r in rows for t in r.tracking})
     lines = [
         "",
         "## Tracking at each forward command (wz = 0)",
@@ -269,15 +205,14 @@ def tracking_markdown(rows: list[dict[str, Any]], key: str) -> list[str]:
     for group, members in grouped(rows, key).items():
         cells = []
         for c in commands:
-            rate = finite_mean([r.get(f"tracking_success_{c:g}", math.nan) for r in members])
-            cells.append(f"{cell([r.get(f'tracking_vx_{c:g}', math.nan) for r in members])}, {100 * rate:.0f} %")
+            at = [r.tracking_at(c) for r in members]
+            rate = finite_mean([t.success for t in at])
+            cells.append(f"{summarise([t.vx_achieved for t in at])}, {100 * rate:.0f} %")
         lines.append(f"| {group} | " + " | ".join(cells) + " |")
     return lines
 
 
-def plot_experiment(
-    name: str, histories: dict[str, list[dict[str, float]]], rows: list[dict[str, Any]], out: Path
-) -> None:
+def plot_experiment(name: str, histories: dict[str, list[dict[str, float]]], rows: list[RunRecord], out: Path) -> None:
     """The experiment's figure: range expansion curves (fig3, fig4) or achieved speed per group."""
     if not rows:
         return
@@ -285,7 +220,7 @@ def plot_experiment(
     key = GROUP_BY.get(name, "curriculum")
     curves: dict[Any, list[np.ndarray]] = defaultdict(list)
     for row in rows:
-        curves[row[key]].append(series(histories[row["run"]], "curriculum/vx_max"))
+        curves[getattr(row, key)].append(series(histories[row.run], "curriculum/vx_max"))
     for group, members in curves.items():
         length = min(len(m) for m in members)
         stacked = np.stack([m[:length] for m in members])
@@ -304,7 +239,7 @@ def plot_experiment(
     labels = [str(g) for g in groups]
     for offset, (metric, label) in enumerate((("vx_at_top", "vx at top command"), ("top_speed", "top speed"))):
         x = np.arange(len(labels)) + 0.4 * offset
-        seeds = [np.array([m[metric] for m in members], dtype=np.float64) for members in groups.values()]
+        seeds = [np.array([getattr(m, metric) for m in members], dtype=np.float64) for members in groups.values()]
         means = [finite_mean(v) for v in seeds]
         bars = right.bar(x, means, 0.4, label=label, alpha=0.7)
         for xi, values in zip(x, seeds, strict=True):

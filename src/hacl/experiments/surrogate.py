@@ -8,7 +8,6 @@ seeds, how much of the full command box the surrogate mastered and how far the a
 
 from __future__ import annotations
 
-import csv
 import json
 import time
 from collections.abc import Callable
@@ -25,7 +24,8 @@ from hacl.curricula import CommandGrid, GridConfig, make_curriculum
 from hacl.curricula.base import parse_sampler
 from hacl.curricula.testbed import SurrogateConfig, SurrogateLearner
 from hacl.errors import HaclError
-from hacl.evaluation.statistics import mean_ci
+from hacl.evaluation.statistics import format_ci, mean_ci
+from hacl.plotting import write_csv
 from hacl.serialization import plain
 
 matplotlib.use("Agg")
@@ -148,10 +148,9 @@ def _markdown_table(rows: list[dict[str, Any]], config: SurrogateComparisonConfi
     ]
     for r in rows:
         lines.append(
-            f"| `{r['sampler']}` | {r['n']} | {r['mastered']:.3f} ± {r['mastered_ci']:.3f} | "
-            f"{r['mastered_vx']:.2f} ± {r['mastered_vx_ci']:.2f} | "
-            f"{r['vx_max']:.2f} ± {r['vx_max_ci']:.2f} | "
-            f"{r['r_lin']:.3f} ± {r['r_lin_ci']:.3f} | {r['ms_per_iteration']:.1f} |"
+            f"| `{r['sampler']}` | {r['n']} | {format_ci(r['mastered'], r['mastered_ci'], 3)} | "
+            f"{format_ci(r['mastered_vx'], r['mastered_vx_ci'])} | {format_ci(r['vx_max'], r['vx_max_ci'])} | "
+            f"{format_ci(r['r_lin'], r['r_lin_ci'], 3)} | {r['ms_per_iteration']:.1f} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -185,10 +184,7 @@ def _write_outputs(
     out: Path, config: SurrogateComparisonConfig, runs: dict[str, list[dict]], rows: list[dict[str, Any]]
 ) -> None:
     (out / "config.yaml").write_text(yaml.safe_dump(plain(config), sort_keys=False))
-    with open(out / "results.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv(out / "results.csv", rows)
     series = {spec: [{k: v.tolist() for k, v in s.items()} for s in seed_runs] for spec, seed_runs in runs.items()}
     (out / "series.json").write_text(json.dumps(series))
     table = _markdown_table(rows, config)

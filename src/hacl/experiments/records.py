@@ -1,0 +1,133 @@
+"""One experiment run's numbers as a typed record: what the tables, plots and ``results.csv`` are made of.
+
+A record is built once from the run's spec, its ``eval.json`` and its training history; tables read its
+fields (``record.tracking_at(6.0)``, ``record.terrain("stairs")``), never column names parsed back.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hacl.curricula.base import sampler_name
+from hacl.evaluation.report import top_speed
+from hacl.plotting import series
+
+NAN = math.nan
+
+
+@dataclass(frozen=True)
+class CommandTracking:
+    """The student at one forward command (wz = 0)."""
+
+    vx_command: float
+    vx_achieved: float
+    success: float
+
+
+@dataclass(frozen=True)
+class TerrainTopSpeed:
+    """The fastest forward command a run survives on one terrain (success >= 0.5)."""
+
+    terrain: str
+    top_speed: float
+    success: float
+    lateral_drift_m: float
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One trial: its spec, the metrics at the top commands, how far its command box grew."""
+
+    run: str
+    curriculum: str
+    predictor: str
+    robot: str
+    bins: int
+    seed: int
+    iterations: int
+    vx_command_top: float
+    vx_at_top: float
+    success_at_top: float
+    S_at_top: float
+    CoT_at_top: float
+    wz_command_top: float
+    wz_at_top: float
+    top_speed: float
+    vx_max_reached: float
+    r_lin_last: float
+    train_minutes: float
+    tracking: tuple[CommandTracking, ...]
+    terrains: tuple[TerrainTopSpeed, ...]
+
+    def tracking_at(self, vx: float) -> CommandTracking:
+        """The forward command ``vx`` (NaNs if the run's evaluation did not command it)."""
+        return next((t for t in self.tracking if t.vx_command == vx), CommandTracking(vx, NAN, NAN))
+
+    def terrain(self, name: str) -> TerrainTopSpeed:
+        return next((t for t in self.terrains if t.terrain == name), TerrainTopSpeed(name, NAN, NAN, NAN))
+
+    def csv_row(self) -> dict[str, Any]:
+        """The record as one flat ``results.csv`` row (an output format; nothing reads it back)."""
+        row = {
+            f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in ("tracking", "terrains")
+        }
+        for t in self.tracking:
+            row[f"tracking_vx_{t.vx_command:g}"] = t.vx_achieved
+            row[f"tracking_success_{t.vx_command:g}"] = t.success
+        for t in self.terrains:
+            row |= {
+                f"top_speed_{t.terrain}": t.top_speed,
+                f"success_at_top_speed_{t.terrain}": t.success,
+                f"drift_at_top_speed_{t.terrain}": t.lateral_drift_m,
+            }
+        return row
+
+
+def _at(rows: list[dict[str, float]], vx: float = 0.0, wz: float = 0.0) -> dict[str, float]:
+    return next((r for r in rows if r["vx_command"] == vx and r["wz_command"] == wz), {})
+
+
+def run_record(name: str, spec: Any, evaluation: dict[str, Any], history: list[dict[str, float]]) -> RunRecord:
+    """The record of the trial ``name`` (``spec``: its :class:`~hacl.experiments.definitions.TrialSpec`) from its
+    ``eval.json`` contents and its training history."""
+    flat = next(iter(evaluation["results"].values()))["nominal"]
+    vx_top = max(r["vx_command"] for r in flat)
+    wz_top = max(r["wz_command"] for r in flat)
+    at_top = _at(flat, vx=vx_top)
+    terrains = []
+    for terrain, conditions in evaluation["results"].items():
+        top = top_speed(conditions["nominal"])
+        terrains.append(
+            TerrainTopSpeed(
+                terrain, top.get("vx_achieved", NAN), top.get("success", NAN), top.get("lateral_drift_m", NAN)
+            )
+        )
+    return RunRecord(
+        run=name,
+        curriculum=sampler_name(spec.curriculum),
+        predictor=getattr(spec.curriculum, "predictor", ""),
+        robot=spec.robot,
+        bins=int(np.prod(spec.bins)),
+        seed=spec.seed,
+        iterations=evaluation["iteration"],
+        vx_command_top=vx_top,
+        vx_at_top=at_top.get("vx_achieved", NAN),
+        success_at_top=at_top.get("success", NAN),
+        S_at_top=at_top.get("stability", NAN),
+        CoT_at_top=at_top.get("cost_of_transport", NAN),
+        wz_command_top=wz_top,
+        wz_at_top=_at(flat, wz=wz_top).get("wz_achieved", NAN),
+        top_speed=top_speed(flat).get("vx_achieved", NAN),
+        vx_max_reached=float(np.nanmax(series(history, "curriculum/vx_max"))),
+        r_lin_last=history[-1].get("episode/r_lin", NAN),
+        train_minutes=history[-1].get("perf/wall_s", NAN) / 60,
+        tracking=tuple(
+            CommandTracking(r["vx_command"], r["vx_achieved"], r["success"]) for r in flat if r["wz_command"] == 0
+        ),
+        terrains=tuple(terrains),
+    )
