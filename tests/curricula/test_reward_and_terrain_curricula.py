@@ -53,7 +53,7 @@ def test_terrain_progression_moves_envs_up_down_and_wraps_past_the_top():
 def test_the_env_moves_an_env_that_walked_far_to_the_next_terrain():
     config = dataclasses.replace(QUIET, terrain=TerrainConfig(kinds=("flat", "rough")), episode_length_s=0.1)
     env = LocomotionEnv(config, make_curriculum("terrain_progression", seed=0))
-    assert env.terrain_level.tolist() == [0, 1] and env.terrain_kinds == ("flat", "rough")
+    assert env.terrain_level.tolist() == [0, 1] and env.terrain.kinds == ("flat", "rough")
     rough_geom = env.model.geom("terrain_rough").id
     assert env.batch.expand("geom_pos")[0, rough_geom, 2] == -PARKED_DEPTH
     for _ in range(round(0.1 / env.dt) - 1):
@@ -62,6 +62,6 @@ def test_the_env_moves_an_env_that_walked_far_to_the_next_terrain():
     env.commands[1] = (1.0, 0.0, 0.0)
     result = env.step(np.zeros((2, 12)))
     assert result.time_outs.all()
-    assert env.terrain_level.tolist() == [1, 0] and env.env_terrain.tolist() == ["rough", "flat"]
+    assert env.terrain_level.tolist() == [1, 0] and env.terrain.env_terrain.tolist() == ["rough", "flat"]
     assert env.batch.expand("geom_pos")[0, rough_geom, 2] == 0.0
     assert result.log["env/terrain_level"] == 0.5

@@ -118,6 +118,17 @@ def test_nan_action_and_blown_up_state_reset_only_that_env():
     assert np.all(np.isfinite(result.rewards))
 
 
+def test_a_blow_up_on_the_first_step_after_a_reset_is_counted():
+    """MuJoCo resets a sim whose velocity passes 1e10 (finite, so our own check passes) before it steps; on an
+    episode's first step its clock used to end where a good step ends, and the blow-up went unseen."""
+    env = LocomotionEnv(dataclasses.replace(QUIET, num_envs=2))
+    env.step(np.zeros((2, 12)))
+    env.reset_envs(np.array([0, 1]))
+    env.qvel[0, 7] = 1e11
+    result = env.step(np.zeros((2, 12)))
+    assert result.log["env/blown_up"] == 1 and result.dones.tolist() == [True, False]
+
+
 class CountingCurriculum(Uniform):
     """Uniform, recording every event it is handed."""
 
@@ -196,8 +207,8 @@ def test_every_terrain_holds_a_standing_robot(kind):
 
 def test_terrains_mix_across_envs():
     env = LocomotionEnv(EnvConfig(num_envs=4, terrain=TerrainConfig(kinds=("flat", "tile", "slope15", "rough"))))
-    assert env.env_terrain.tolist() == ["flat", "tile", "slope15", "rough"]
-    assert env.terrain_friction.tolist() == [1.0, 0.35, 1.0, 1.0]
+    assert env.terrain.env_terrain.tolist() == ["flat", "tile", "slope15", "rough"]
+    assert env.terrain.friction.tolist() == [1.0, 0.35, 1.0, 1.0]
 
 
 def test_gymnasium_view_passes_check_env():

@@ -175,7 +175,7 @@ class Curriculum(ABC):
     def terrain_levels(
         self, levels: np.ndarray, walked_m: np.ndarray, commanded_m: np.ndarray, num_levels: int
     ) -> np.ndarray:
-        """Next terrain level of envs whose episode just ended (an index into the env's ``terrain_kinds``,
+        """Next terrain level of envs whose episode just ended (an index into the env's ``terrain.kinds``,
         easiest first, ``num_levels`` of them), from how far each walked and how far its command asked;
         unchanged by default (:mod:`hacl.curricula.terrain_progression` moves them)."""
         return levels

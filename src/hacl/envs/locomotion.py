@@ -30,7 +30,7 @@ from hacl.envs.config import EnvConfig
 from hacl.envs.episodes import curriculum_signal, episode_log
 from hacl.envs.model import build_model
 from hacl.envs.randomization import COLUMN, COM_OFFSET, PRIVILEGED_PARAMETERS, sample_parameters
-from hacl.envs.terrains import HEIGHTFIELDS, PARKED_DEPTH, terrain_height
+from hacl.envs.terrain_layout import TerrainLayout
 from hacl.errors import HaclError
 from hacl.robots import LEGS, NUM_JOINTS
 
@@ -96,16 +96,7 @@ class LocomotionEnv:
         self.gainprm = self.batch.expand("actuator_gainprm")
         self.biasprm = self.batch.expand("actuator_biasprm")
 
-        # Terrain of each env: its terrain geom at the origin, every other terrain parked below.
-        kinds = config.terrain.kinds
-        self.terrain_kinds = tuple(dict.fromkeys(kinds))
-        """The distinct terrains of the model, in order: a terrain curriculum's levels of rising difficulty."""
-        self._geom_pos = self.batch.expand("geom_pos")
-        self._terrain_geoms = np.array([model.geom(terrain_geoms[kind]).id for kind in self.terrain_kinds])
-        near = np.stack(np.meshgrid(np.linspace(-0.4, 0.4, 9), np.linspace(-0.4, 0.4, 9)), -1).reshape(-1, 2)
-        self._kind_spawn_height = np.array([terrain_height(k, near, config.terrain).max() for k in self.terrain_kinds])
-        self.terrain_level = np.array([self.terrain_kinds.index(kinds[i % len(kinds)]) for i in range(n)])
-        self._set_terrain(np.arange(n), self.terrain_level)
+        self.terrain = TerrainLayout(model, terrain_geoms, self.batch.expand("geom_pos"), config.terrain)
         self.batch.set_const()
 
         # Buffers.
@@ -143,9 +134,13 @@ class LocomotionEnv:
         if len(ids) == 0:
             return
         cfg, m = self.config, len(ids)
+        clock = self.sim_time[ids].copy()
         self.batch.reset(ids, keyframe=0, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        # The clock never restarts on our resets (and starts one control step in), so a clock that went back is
+        # always MuJoCo resetting a bad state, even on an episode's first step (_simulate counts it as a blow-up).
+        self.sim_time[ids] = np.maximum(clock, self.dt)
         yaw = self.rng.uniform(-np.pi, np.pi, m)
-        self.qpos[ids, 2] = self.robot.standing_height + self.spawn_height[ids] + 0.02
+        self.qpos[ids, 2] = self.robot.standing_height + self.terrain.spawn_height[ids] + 0.02
         self.qpos[ids, 3:7] = np.stack([np.cos(yaw / 2), np.zeros(m), np.zeros(m), np.sin(yaw / 2)], axis=1)
         self.qpos[ids, 7:] = self.default_pose + self.rng.uniform(-0.1, 0.1, (m, NUM_JOINTS))
         self.qvel[ids, :6] = self.rng.uniform(-0.3, 0.3, (m, 6))
@@ -173,34 +168,19 @@ class LocomotionEnv:
         self.episode_return[ids] = 0.0
         self.episode_distance[ids] = 0.0
 
-    def _set_terrain(self, ids: np.ndarray, levels: np.ndarray) -> None:
-        """Put these envs on these terrains (indices into ``terrain_kinds``): that geom at the origin, the
-        others parked below. Takes effect with the next ``set_const`` (every reset makes one)."""
-        self.terrain_level[ids] = levels
-        for level, geom in enumerate(self._terrain_geoms):
-            self._geom_pos[ids, geom, 2] = np.where(levels == level, 0.0, -PARKED_DEPTH)
-
     @property
-    def env_terrain(self) -> np.ndarray:
-        """Each env's terrain kind."""
-        return np.asarray(self.terrain_kinds)[self.terrain_level]
+    def terrain_level(self) -> np.ndarray:
+        """Each env's terrain, an index into ``terrain.kinds`` (a saved buffer)."""
+        return self.terrain.levels
 
-    @property
-    def spawn_height(self) -> np.ndarray:
-        return self._kind_spawn_height[self.terrain_level]
-
-    @property
-    def on_heightfield(self) -> np.ndarray:
-        return np.isin(self.env_terrain, HEIGHTFIELDS)
-
-    @property
-    def terrain_friction(self) -> np.ndarray:
-        return np.where(self.env_terrain == "tile", self.config.terrain.tile_friction, 1.0)
+    @terrain_level.setter
+    def terrain_level(self, levels: np.ndarray) -> None:
+        self.terrain.place(np.arange(self.num_envs), levels)
 
     def _apply_parameters(self, ids: np.ndarray) -> None:
         """Write the randomised parameters of these envs into their model fields."""
         p = self.parameters[ids]
-        friction = p[:, COLUMN["friction"]] * self.terrain_friction[ids]
+        friction = p[:, COLUMN["friction"]] * self.terrain.friction[ids]
         damping = np.maximum(NOMINAL_FOOT_DAMPRATIO - p[:, COLUMN["restitution"]], 0.1)
         for geom in self.foot_geoms:
             self.geom_friction[ids, geom, 0] = friction
@@ -292,7 +272,7 @@ class LocomotionEnv:
         if blown_up.any():
             self.qpos[blown_up] = self.model.key_qpos[0]
             self.qvel[blown_up] = 0.0
-        self._wrap_heightfield_envs()
+        self.terrain.wrap(self.qpos)
         return blown_up
 
     def _measure(self) -> terms.StepData:
@@ -341,10 +321,10 @@ class LocomotionEnv:
         if len(ids) == 0:
             return {}
         r_lin, r_ang = self._finish_segments(ids)
-        if self.curriculum is not None and len(self.terrain_kinds) > 1:
+        if self.curriculum is not None and len(self.terrain.kinds) > 1:
             commanded = np.linalg.norm(self.commands[ids, :2], axis=1) * self.config.episode_length_s
-            walked, count = self.episode_distance[ids], len(self.terrain_kinds)
-            self._set_terrain(ids, self.curriculum.terrain_levels(self.terrain_level[ids], walked, commanded, count))
+            walked, count = self.episode_distance[ids], len(self.terrain.kinds)
+            self.terrain.place(ids, self.curriculum.terrain_levels(self.terrain_level[ids], walked, commanded, count))
         steps = np.maximum(self.steps_run[ids], 1)
         return episode_log(
             self.commands[ids], self.commands[:, 0].max(), r_lin, r_ang, steps, self.episode_return[ids], self.dt
@@ -369,16 +349,6 @@ class LocomotionEnv:
         every = max(1, round(cfg.push_interval_s / self.dt))
         if self.step_count > 0 and self.step_count % every == 0:
             self.qvel[:, :2] += self.rng.uniform(-cfg.push_velocity, cfg.push_velocity, (self.num_envs, 2))
-
-    def _wrap_heightfield_envs(self) -> None:
-        """Shift envs that walked off a periodic heightfield back by one period."""
-        if not self.on_heightfield.any():
-            return
-        period = 2.0 * self.config.terrain.size
-        for axis in (0, 1):
-            coord = self.qpos[:, axis]
-            far = self.on_heightfield & (np.abs(coord) > 0.5 * period)
-            self.qpos[far, axis] -= np.sign(coord[far]) * period
 
     def _observe(self, fill_history: np.ndarray) -> dict[str, np.ndarray]:
         noise = obs_terms.noise_vector(self.config.noise)
@@ -437,7 +407,6 @@ class LocomotionEnv:
             )
         for name, value in state["buffers"].items():
             setattr(self, name, value.numpy().copy())
-        self._set_terrain(np.arange(self.num_envs), self.terrain_level)
         self._apply_parameters(np.arange(self.num_envs))
         for name, value in state["physics"].items():
             self.batch.bind(name)[:] = value.numpy()
