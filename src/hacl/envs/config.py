@@ -80,6 +80,11 @@ class EnvConfig:
     history_length: int = 15
     """Policy observations stacked in the student's history group."""
     seed: int = 0
+    backend: Literal["cpu", "warp"] = "cpu"
+    """Physics engine: 'cpu' (mujoco.batch, MuJoCo's C engine on the CPU's threads) or 'warp' (MuJoCo Warp on a
+    GPU or Warp's CPU device; pip install -e ".[gpu]"). See hacl.envs.physics."""
+    warp_device: str | None = None
+    """The warp backend's device ('cuda', 'cuda:1', 'cpu'); None: the first GPU if there is one, else the CPU."""
     solver: SolverConfig = field(default_factory=SolverConfig)
     terrain: TerrainConfig = field(default_factory=TerrainConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
@@ -96,6 +101,8 @@ class EnvConfig:
                 "action_clip and contact_force_threshold must be positive and max_tilt in (0, pi], got "
                 f"{self.action_clip}, {self.contact_force_threshold} and {self.max_tilt}"
             )
+        if self.backend not in ("cpu", "warp"):
+            raise HaclError(f"unknown physics backend '{self.backend}' (known: cpu, warp)")
         if self.push_interval_s < 0 or self.push_velocity < 0:
             raise HaclError("push_interval_s and push_velocity must be >= 0")
         if self.history_length < 1:

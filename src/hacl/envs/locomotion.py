@@ -1,7 +1,7 @@
-"""The batched velocity-tracking env: thousands of robots stepped by ``mujoco.batch.Batch``.
+"""The batched velocity-tracking env: thousands of robots stepped by ``mujoco.batch.Batch`` or MuJoCo Warp.
 
-One MuJoCo simulation per env, all of one compiled model; per-env physical parameters are per-env model
-fields (``Batch.expand``). Each control step (50 Hz) writes the joint targets of every env, runs
+One MuJoCo simulation per env, all of one compiled model, behind :mod:`hacl.envs.physics` (``backend``);
+per-env physical parameters are per-env model fields (``physics.expand``). Each control step (50 Hz) writes the joint targets of every env, runs
 ``decimation`` physics steps of 5 ms on all cores in one call (the PD loop runs inside MuJoCo's
 position servos), then computes observations, rewards and terminations for all envs at once with
 numpy, and resets only the envs that are done.
@@ -18,8 +18,6 @@ import time
 from collections import defaultdict
 from dataclasses import dataclass
 
-import mujoco
-import mujoco.batch
 import numpy as np
 import torch
 
@@ -29,6 +27,7 @@ from hacl.envs import terms
 from hacl.envs.config import EnvConfig
 from hacl.envs.episodes import curriculum_signal, episode_log
 from hacl.envs.model import build_model
+from hacl.envs.physics import make_physics
 from hacl.envs.randomization import COLUMN, COM_OFFSET, PRIVILEGED_PARAMETERS, sample_parameters
 from hacl.envs.terrain_layout import TerrainLayout
 from hacl.errors import HaclError
@@ -69,11 +68,11 @@ class LocomotionEnv:
         self.max_episode_steps = config.max_episode_steps
         self.rng = np.random.default_rng(config.seed)
 
-        self.batch = mujoco.batch.Batch(self.model, n, nthread=config.solver.nthread, persistent=True)
-        self.qpos = self.batch.bind("qpos")
-        self.qvel = self.batch.bind("qvel")
-        self.ctrl = self.batch.bind("ctrl")
-        self.sim_time = self.batch.bind("time")
+        self.physics = make_physics(config.backend, self.model, n, config.solver.nthread, config.warp_device)
+        self.qpos = self.physics.bind("qpos")
+        self.qvel = self.physics.bind("qvel")
+        self.ctrl = self.physics.bind("ctrl")
+        self.sim_time = self.physics.bind("time")
 
         model = self.model
         self.default_pose = np.asarray(self.robot.default_pose)
@@ -89,15 +88,15 @@ class LocomotionEnv:
         self.nominal_trunk_com = model.body_ipos[self.trunk_id].copy()
 
         # Per-env model fields.
-        self.geom_friction = self.batch.expand("geom_friction")
-        self.geom_solref = self.batch.expand("geom_solref")
-        self.body_mass = self.batch.expand("body_mass")
-        self.body_ipos = self.batch.expand("body_ipos")
-        self.gainprm = self.batch.expand("actuator_gainprm")
-        self.biasprm = self.batch.expand("actuator_biasprm")
+        self.geom_friction = self.physics.expand("geom_friction")
+        self.geom_solref = self.physics.expand("geom_solref")
+        self.body_mass = self.physics.expand("body_mass")
+        self.body_ipos = self.physics.expand("body_ipos")
+        self.gainprm = self.physics.expand("actuator_gainprm")
+        self.biasprm = self.physics.expand("actuator_biasprm")
 
-        self.terrain = TerrainLayout(model, terrain_geoms, self.batch.expand("geom_pos"), config.terrain)
-        self.batch.set_const()
+        self.terrain = TerrainLayout(model, terrain_geoms, self.physics.expand("geom_pos"), config.terrain)
+        self.physics.set_const()
 
         # Buffers.
         self.commands = np.zeros((n, 3))
@@ -135,7 +134,7 @@ class LocomotionEnv:
             return
         cfg, m = self.config, len(ids)
         clock = self.sim_time[ids].copy()
-        self.batch.reset(ids, keyframe=0, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        self.physics.reset(ids, keyframe=0)
         # The clock never restarts on our resets (and starts one control step in), so a clock that went back is
         # always MuJoCo resetting a bad state, even on an episode's first step (_simulate counts it as a blow-up).
         self.sim_time[ids] = np.maximum(clock, self.dt)
@@ -148,7 +147,7 @@ class LocomotionEnv:
 
         self.parameters[ids] = sample_parameters(cfg.randomization, m, self.rng, self.robot.total_mass)
         self._apply_parameters(ids)
-        self.batch.forward(ids)
+        self.physics.forward(ids)
 
         if self.curriculum is not None:
             bins, commands = self.curriculum.sample(ids)
@@ -193,7 +192,7 @@ class LocomotionEnv:
         self.gainprm[ids, :, 0] = kp[:, None]
         self.biasprm[ids, :, 1] = -kp[:, None]
         self.biasprm[ids, :, 2] = -kd[:, None]
-        self.batch.set_const(ids)
+        self.physics.set_const(ids)
 
     # ------------------------------------------------------------------ stepping
     def step(self, actions: np.ndarray) -> StepResult:
@@ -256,12 +255,9 @@ class LocomotionEnv:
         """``decimation`` physics steps of every env; which envs blew up (their state is put back to the
         keyframe so that no NaN reaches the terms; they end this step)."""
         cfg = self.config
-        expected_time = self.sim_time + cfg.decimation * cfg.sim_dt - 1e-9
+        expected_time = self.sim_time + (cfg.decimation - 0.5) * cfg.sim_dt  # float32 on warp
         failed = ~self._finite_state()
-        try:
-            self.batch.step(nstep=cfg.decimation)
-        except mujoco.batch.SimulationError as err:  # those sims kept their state; the others stepped
-            failed[err.ids] = True
+        failed |= self.physics.step(cfg.decimation)
         self.step_count += 1
         self.episode_step += 1
         self.steps_run += 1
@@ -278,7 +274,7 @@ class LocomotionEnv:
     def _measure(self) -> terms.StepData:
         """Read the state, torques and contacts the terms need; advance the feet's air time."""
         self.state = state = obs_terms.read_state(self.qpos, self.qvel)
-        touch = self.batch.bind("sensordata")
+        touch = self.physics.bind("sensordata")
         foot_contact = touch[:, self.sensor_feet] > 1.0
         first_contact = (self.feet_air_time > 0) & foot_contact
         self.feet_air_time += self.dt
@@ -290,7 +286,7 @@ class LocomotionEnv:
             actions=self.actions,
             last_actions=self.last_actions,
             last_joint_vel=self.last_joint_vel,
-            joint_torques=np.nan_to_num(self.batch.bind("actuator_force")),
+            joint_torques=np.nan_to_num(self.physics.bind("actuator_force")),
             body_contact=np.concatenate([touch[:, [self.sensor_trunk]], touch[:, self.sensor_thighs]], axis=1),
             foot_contact=foot_contact,
             first_contact=first_contact,
@@ -394,7 +390,7 @@ class LocomotionEnv:
             "robot": self.robot.name,
             "step_count": self.step_count,
             "rng": self.rng.bit_generator.state,
-            "physics": {name: torch.from_numpy(np.array(self.batch.bind(name))) for name in self.PHYSICS},
+            "physics": {name: torch.from_numpy(np.array(self.physics.bind(name))) for name in self.PHYSICS},
             "buffers": {name: torch.from_numpy(np.array(getattr(self, name))) for name in self.BUFFERS},
             "observations": {k: torch.from_numpy(v.copy()) for k, v in self.observations.items()},
         }
@@ -409,7 +405,7 @@ class LocomotionEnv:
             setattr(self, name, value.numpy().copy())
         self._apply_parameters(np.arange(self.num_envs))
         for name, value in state["physics"].items():
-            self.batch.bind(name)[:] = value.numpy()
+            self.physics.bind(name)[:] = value.numpy()
         self.step_count = int(state["step_count"])
         self.rng.bit_generator.state = state["rng"]
         self.state = obs_terms.read_state(self.qpos, self.qvel)

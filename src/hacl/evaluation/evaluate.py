@@ -148,7 +148,7 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
     record: dict[str, list[np.ndarray]] = {k: [] for k in ("lin_vel", "ang_vel", "vel", "yaw", "power", "q", "alive")}
     penalties: dict[str, list[np.ndarray]] = {}
     alive = np.ones(n, dtype=bool)
-    mass = np.asarray(env.batch.expand("body_mass")).sum(axis=1)
+    mass = np.asarray(env.physics.expand("body_mass")).sum(axis=1)
     for _ in range(steps):
         result = env.step(policy(env.observations))
         alive &= ~(result.dones & ~result.time_outs)

@@ -104,7 +104,7 @@ class _Frames:
     def __init__(self, env: LocomotionEnv, config: PlayConfig) -> None:
         self.env, self.count, self.writer, self.renderer = env, 0, None, None
         self.model = copy.deepcopy(env.model)
-        self.model.geom_pos[:] = np.asarray(env.batch.expand("geom_pos"))[0]  # env 0's terrain in place
+        self.model.geom_pos[:] = np.asarray(env.physics.expand("geom_pos"))[0]  # env 0's terrain in place
         self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, config.width)
         self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, config.height)
         self.data = mujoco.MjData(self.model)
