@@ -1,10 +1,10 @@
 """The batched velocity-tracking env: thousands of robots stepped by ``mujoco.batch.Batch`` or MuJoCo Warp.
 
 One MuJoCo simulation per env, all of one compiled model, behind :mod:`hacl.envs.physics` (``backend``);
-per-env physical parameters are per-env model fields (``physics.expand``). Each control step (50 Hz) writes the joint targets of every env, runs
-``decimation`` physics steps of 5 ms on all cores in one call (the PD loop runs inside MuJoCo's
-position servos), then computes observations, rewards and terminations for all envs at once with
-numpy, and resets only the envs that are done.
+per-env physical parameters are per-env model fields (``physics.expand``). Each control step (50 Hz)
+writes the joint targets of every env, runs ``decimation`` physics steps of 5 ms in one call (the PD
+loop runs inside MuJoCo's position servos), then computes observations, rewards and terminations for
+all envs at once with numpy, and resets only the envs that are done.
 
 The curriculum is a side channel: at every reset the env asks it for the commands of the reset envs
 (``curriculum.sample(ids)``), and when an episode ends it hands it that episode's ``r_lin`` and ``r_ang``
