@@ -1,12 +1,15 @@
-"""Control steps/s of the full env next to raw ``mujoco.batch.Batch`` stepping of the same model, in one run.
+"""Control steps/s of the full env next to raw stepping of the same model by the same backend, in one run.
 
 The full env: 4096 envs, random actions, resets, domain randomisation and pushes on, a curriculum
-drawing commands. The raw batch: the same compiled model and solver settings, the same random joint
-targets, ``step(nstep=decimation)`` and nothing else. The ratio is the share of MuJoCo's own speed the
-env keeps. Then the ms per control step of each part of the env, and what the solver settings cost.
+drawing commands. The raw stepping: the same compiled model and solver settings, the same random joint
+targets, ``decimation`` physics steps and nothing else (``mujoco.batch.Batch.step``; on the warp backend
+``WarpPhysics.advance``: on a GPU no host copies). The ratio is the share of the engine's own speed the
+env keeps. Then the ms per control step of each part of the env, and (cpu backend) what the solver
+settings cost.
 
-    python benchmarks/env_throughput.py            # the figures recorded in the README
-    python benchmarks/env_throughput.py --quick    # 256 envs, a smoke run
+    python benchmarks/env_throughput.py                                   # the figures in the README
+    python benchmarks/env_throughput.py --quick                           # 256 envs, a smoke run
+    python benchmarks/env_throughput.py --backend warp --envs 1024 4096 8192   # on a GPU
 """
 
 from __future__ import annotations
@@ -16,31 +19,32 @@ import dataclasses
 import time
 
 import mujoco
-import mujoco.batch
 import numpy as np
 
 from hacl.curricula import make_curriculum
 from hacl.envs.config import EnvConfig, SolverConfig
 from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.model import build_model
+from hacl.envs.physics import make_physics
 from hacl.robots import NUM_JOINTS
 
 
 def raw_steps_per_second(config: EnvConfig, steps: int) -> float:
-    """Control steps/s of bare ``Batch.step(nstep=decimation)`` on the env's model, solver and env count."""
+    """Control steps/s of bare stepping (``decimation`` physics steps) on the env's model, solver and env count."""
     model, robot, _ = build_model(config)
-    batch = mujoco.batch.Batch(model, config.num_envs, nthread=config.solver.nthread, persistent=True)
-    batch.reset(None, keyframe=0)
-    ctrl = batch.bind("ctrl")
+    physics = make_physics(config.backend, model, config.num_envs, config.solver.nthread, config.warp_device)
+    physics.reset(np.arange(config.num_envs), keyframe=0)
+    advance = getattr(physics, "advance", physics.step)  # warp: the device steps without host copies
+    ctrl = physics.bind("ctrl")
     rng = np.random.default_rng(0)
     targets = robot.default_pose + robot.action_scale * rng.uniform(-1, 1, (steps + 5, config.num_envs, NUM_JOINTS))
     for k in range(5):
         ctrl[:] = targets[k]
-        batch.step(nstep=config.decimation)
+        physics.step(config.decimation)
     start = time.perf_counter()
     for k in range(steps):
-        ctrl[:] = targets[5 + k]
-        batch.step(nstep=config.decimation)
+        ctrl[:] = targets[5 + k]  # on a GPU only the first reaches the device: the figure is the engine's speed
+        advance(config.decimation)
     return steps * config.num_envs / (time.perf_counter() - start)
 
 
@@ -62,19 +66,24 @@ def env_steps_per_second(config: EnvConfig, steps: int) -> tuple[float, dict[str
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--envs", type=int, default=4096)
+    parser.add_argument("--envs", type=int, nargs="+", default=[4096])
     parser.add_argument("--steps", type=int, default=30, help="timed control steps")
+    parser.add_argument("--backend", choices=("cpu", "warp"), default="cpu")
+    parser.add_argument("--warp-device", default=None, help="warp backend: cuda, cpu (default: a GPU if any)")
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     if args.quick:
-        args.envs, args.steps = 256, 5
-    config = EnvConfig(num_envs=args.envs)
-    print(f"mujoco {mujoco.__version__}; {args.envs} envs, {args.steps} control steps of 4 x 5 ms; Go1, flat")
-    raw = raw_steps_per_second(config, args.steps)
-    full, parts = env_steps_per_second(config, args.steps)
-    print(f"raw Batch: {raw:,.0f} control steps/s ({4 * raw:,.0f} physics steps/s)")
-    print(f"full env:  {full:,.0f} control steps/s  -> ratio env / raw = {full / raw:.2f}")
-    print("ms per control step: " + ", ".join(f"{k} {v:.1f}" for k, v in parts.items()))
+        args.envs, args.steps = [256], 5
+    for num_envs in args.envs:
+        config = EnvConfig(num_envs=num_envs, backend=args.backend, warp_device=args.warp_device)
+        print(f"mujoco {mujoco.__version__}, {args.backend} backend; {num_envs} envs, {args.steps} control steps")
+        raw = raw_steps_per_second(config, args.steps)
+        full, parts = env_steps_per_second(config, args.steps)
+        print(f"raw stepping: {raw:,.0f} control steps/s ({config.decimation * raw:,.0f} physics steps/s)")
+        print(f"full env:     {full:,.0f} control steps/s  -> ratio env / raw = {full / raw:.2f}")
+        print("ms per control step: " + ", ".join(f"{k} {v:.1f}" for k, v in parts.items()))
+    if args.backend != "cpu":
+        return
     print("\nsolver settings (raw Batch, same random targets), relative to the default:")
     variants = {
         "default (pyramidal, 100 it, 50 ls, frictionloss)": SolverConfig(),

@@ -11,12 +11,14 @@ env-steps/s / raw control steps/s is the share of MuJoCo's own speed that traini
 
     python benchmarks/train_throughput.py            # the figures recorded in docs/results.md
     python benchmarks/train_throughput.py --quick    # 64 envs, a smoke run
+    python benchmarks/train_throughput.py --backend warp --device cuda --envs 1024 4096 8192   # on a GPU
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import time
 
 import torch
@@ -67,18 +69,26 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=2)
     parser.add_argument("--warmup", type=int, default=1)
+    parser.add_argument("--backend", choices=("cpu", "warp"), default="cpu")
+    parser.add_argument("--device", default="cpu", help="where PPO and the student train (cpu, cuda)")
+    parser.add_argument("--envs", type=int, nargs="+", default=None, help="env counts (default: the preset's)")
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; Go1, flat, DR on, hacl (gru)")
+    print(f"physics: {args.backend} backend; PPO and student on {args.device}")
     print(
         "| preset | updates | envs | MLP | env-steps/s | raw control steps/s | ratio | physics | obs/reward/reset | "
         "curriculum | policy inference | PPO update | student | other |"
     )
     print("| --- " * 14 + "|")
-    for preset, precision in (("default", "fp32"), ("default", "bf16"), ("cpu", "fp32"), ("cpu", "bf16")):
-        config = dataclasses.replace(apply_preset(TrainConfig(), preset), update_precision=precision)
-        if args.quick:
-            config = dataclasses.replace(config, env=dataclasses.replace(config.env, num_envs=64))
+    runs = (("default", "fp32"), ("default", "bf16"), ("cpu", "fp32"), ("cpu", "bf16"))
+    for (preset, precision), num_envs in itertools.product(runs, args.envs or [None]):
+        config = dataclasses.replace(
+            apply_preset(TrainConfig(), preset), update_precision=precision, device=args.device
+        )
+        num_envs = 64 if args.quick else num_envs or config.env.num_envs
+        env = dataclasses.replace(config.env, num_envs=num_envs, backend=args.backend)
+        config = dataclasses.replace(config, env=env)
         speed, shares = measure(config, args.warmup, args.iterations)
         raw = raw_steps_per_second(config.env, steps=5 if args.quick else 20)
         dims = "-".join(map(str, config.policy.hidden_dims))

@@ -6,6 +6,7 @@ Warp's kernels (~70 s on 2 cores, then cached in ~/.cache/warp).
 """
 
 import dataclasses
+import os
 
 import numpy as np
 import pytest
@@ -17,10 +18,11 @@ from hacl.envs.terrains import TerrainConfig
 pytest.importorskip("mujoco_warp")
 
 STEPS = 200
+DEVICE = os.environ.get("HACL_WARP_DEVICE", "cpu")  # benchmarks/gpu_check.sh sets cuda
 
 
 def _run_both(config):
-    envs = {b: LocomotionEnv(dataclasses.replace(config, backend=b, warp_device="cpu")) for b in ("cpu", "warp")}
+    envs = {b: LocomotionEnv(dataclasses.replace(config, backend=b, warp_device=DEVICE)) for b in ("cpu", "warp")}
     worst = {"qpos": 0.0, "rewards": 0.0}
     for k in range(STEPS):
         actions = np.tile(0.3 * np.sin(0.1 * k + np.arange(12)), (config.num_envs, 1))

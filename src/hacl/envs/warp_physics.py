@@ -119,13 +119,18 @@ class WarpPhysics:
 
     def step(self, nstep: int) -> np.ndarray:
         self._upload()
+        self.advance(nstep)
+        self._download()
+        return np.zeros(self.num_envs, dtype=bool)  # Warp refuses nothing: the env's own checks find blow-ups
+
+    def advance(self, nstep: int) -> None:
+        """The physics steps alone, on the device (a CUDA graph there), with no host copies; returns when done."""
         with wp.ScopedDevice(self.device):
             if self.device.is_cuda:
                 self._step_graph(nstep)
             else:
                 self._steps(nstep)
-        self._download()
-        return np.zeros(self.num_envs, dtype=bool)  # Warp refuses nothing: the env's own checks find blow-ups
+            wp.synchronize_device(self.device)
 
     def _step_graph(self, nstep: int) -> None:
         """Replay the captured graph; the first step of a new shape runs plainly (compiling) and is captured."""
