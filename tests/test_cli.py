@@ -102,3 +102,13 @@ def test_unwritable_output_is_one_line(tmp_path):
     result = _run_cli("testbed", "--out", str(blocker / "sub"), "--samplers", "uniform", "--iterations", "1")
     assert result.returncode == 2 and result.stderr.startswith("hacl: error: cannot write to")
     assert blocker.read_text() == "not a folder"
+
+
+def test_top_level_help_lists_every_command(capsys):
+    try:
+        main(["--help"])
+    except SystemExit as done:
+        assert done.code == 0
+    listed = capsys.readouterr().out
+    for command in ("train", "testbed", "eval", "play", "export", "experiment"):
+        assert f"• {command}" in listed

@@ -97,7 +97,19 @@ def experiment(
     print(f"{out}: table.md, results.csv, {name}.png, runs.json")
 
 
-COMMANDS = {"testbed": testbed, "eval": evaluate, "play": play, "export": export, "experiment": experiment}
+def _train_entry() -> None:
+    """Train a policy with PPO and the curriculum in the loop (`hacl train --help`)."""
+    raise AssertionError("main() handles `hacl train` before tyro sees it")  # listed here only for --help
+
+
+COMMANDS = {
+    "train": _train_entry,
+    "testbed": testbed,
+    "eval": evaluate,
+    "play": play,
+    "export": export,
+    "experiment": experiment,
+}
 TRAIN_HELP = """usage: hacl train [--preset {default,cpu}] [--resume RUN] [--curriculum NAME] [TrainConfig options ...]
 
 Train a policy with PPO and the curriculum in the loop. --preset sets the env count and network
