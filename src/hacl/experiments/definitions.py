@@ -170,13 +170,17 @@ EXPERIMENTS = {
 }
 
 
-def trials(name: str, scale: str, out: Path, threads: int = 1, device: str = "cpu") -> list[Trial]:
-    """The trials of experiment ``name`` at ``scale``, their run folders under ``out/runs/<scale>/``."""
+def trials(
+    name: str, scale: str, out: Path, threads: int = 1, device: str = "cpu", backend: str = "cpu"
+) -> list[Trial]:
+    """The trials of experiment ``name`` at ``scale``, their run folders under ``out/runs/<scale>/``; ``device``
+    trains PPO and the student, ``backend`` steps the physics (:mod:`hacl.envs.physics`)."""
     config = SCALES[scale]
     pool = Path(out).absolute() / "runs" / scale
     result = []
     for spec in _specs(name, scale):
-        env = EnvConfig(robot=spec.robot, num_envs=config.num_envs, terrain=TerrainConfig(kinds=spec.terrains))
+        terrain = TerrainConfig(kinds=spec.terrains)
+        env = EnvConfig(robot=spec.robot, num_envs=config.num_envs, terrain=terrain, backend=backend)
         train = TrainConfig(
             env=env,
             curriculum=spec.curriculum,

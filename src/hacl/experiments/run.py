@@ -50,11 +50,15 @@ class ExperimentConfig:
     ray_num_cpus: int | None = None
     cpus_per_trial: int = 1
     device: str = "cpu"
-    """Where each run's PPO update trains (e.g. cuda); physics stays on the CPU."""
+    """Where each run's PPO update and student train (e.g. cuda)."""
+    backend: str = "cpu"
+    """Each run's physics: cpu (mujoco.batch) or warp (MuJoCo Warp; on a GPU if there is one)."""
 
     def __post_init__(self) -> None:
         if self.scale not in definitions.SCALES:
             raise HaclError(f"unknown scale '{self.scale}' (known: {', '.join(definitions.SCALES)})")
+        if self.backend not in ("cpu", "warp"):
+            raise HaclError(f"unknown physics backend '{self.backend}' (known: cpu, warp)")
         if self.engine not in ("local", "ray"):
             raise HaclError(f"unknown engine '{self.engine}' (known: local, ray)")
         if self.workers < 1 or self.cpus_per_trial < 1:
@@ -77,7 +81,7 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     """Run (or finish) experiment ``name`` and write its results folder; returns that folder."""
     if name not in definitions.EXPERIMENTS:
         raise HaclError(f"unknown experiment '{name}' (known: {', '.join(definitions.EXPERIMENTS)})")
-    trials = definitions.trials(name, config.scale, config.out, config.threads_per_trial, config.device)
+    trials = definitions.trials(name, config.scale, config.out, config.threads_per_trial, config.device, config.backend)
     pending = [t for t in trials if not is_done(t)]
     start = time.perf_counter()
     outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}
