@@ -51,3 +51,28 @@ def test_hacl_train_runs_on_the_warp_backend(tmp_path):
     args += ["--iterations", "2", "--log-dir", str(tmp_path), "--run-name", "warp"]
     assert main(args) == 0
     assert (tmp_path / "warp" / "checkpoints" / "last.pt").exists()
+
+
+def test_host_mirrors_of_the_gpu_path_step_like_views():
+    """On a GPU the env's arrays are host copies synced around each call; on Warp's CPU device they can be made
+    so too (mirror=True), and must then give exactly what the views give."""
+    from hacl.envs.model import build_model
+    from hacl.envs.warp_physics import WarpPhysics
+
+    model, robot, _ = build_model(EnvConfig(terrain=TerrainConfig(kinds=("flat", "rough"))))
+    runs = []
+    for mirror in (False, True):
+        physics = WarpPhysics(model, 2, "cpu", mirror=mirror)
+        physics.reset(np.arange(2), keyframe=0)
+        mass, geom_pos = physics.expand("body_mass"), physics.expand("geom_pos")
+        mass[1] *= 1.5
+        geom_pos[0, -1, 2] -= 100.0  # park the last terrain of env 0
+        physics.set_const()
+        ctrl, qpos = physics.bind("ctrl"), physics.bind("qpos")
+        for k in range(20):
+            ctrl[:] = robot.default_pose + 0.2 * np.sin(0.3 * k + np.arange(12))
+            physics.step(4)
+        physics.reset(np.array([1]), keyframe=0)
+        runs.append(qpos.copy())
+    np.testing.assert_array_equal(runs[0], runs[1])
+    np.testing.assert_allclose(runs[0][1], model.key_qpos[0], atol=1e-6)  # env 1 back at the keyframe

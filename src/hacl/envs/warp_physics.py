@@ -26,11 +26,18 @@ log = logging.getLogger(__name__)
 
 
 class WarpPhysics:
-    """``num_envs`` worlds of one MuJoCo Warp model on ``device`` ("cuda", "cuda:1", "cpu"; None: cuda if any)."""
+    """``num_envs`` worlds of one MuJoCo Warp model on ``device`` ("cuda", "cuda:1", "cpu"; None: cuda if any).
 
-    def __init__(self, model: mujoco.MjModel, num_envs: int, device: str | None = None) -> None:
+    ``mirror`` (default: on any device but the CPU) keeps host copies of the arrays and syncs them around each
+    call; on the CPU device it is off (views), and a test turns it on there to check the GPU path's copies.
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, num_envs: int, device: str | None = None, mirror: bool | None = None
+    ) -> None:
         wp.config.quiet = True
         self.device = wp.get_device(device or ("cuda" if wp.is_cuda_available() else "cpu"))
+        self.mirror = not self.device.is_cpu if mirror is None else mirror
         self.num_envs = num_envs
         self.host_model = model
         data = mujoco.MjData(model)
@@ -48,13 +55,13 @@ class WarpPhysics:
         self.graph_captured = False
         """Whether the last step ran as a CUDA graph (False on the CPU device or where capture failed)."""
 
-    @property
-    def _mirrored(self) -> bool:
-        return not self.device.is_cpu
+    def _host(self, array) -> np.ndarray:
+        """The env's array for a Warp array: a view (CPU device) or a host mirror."""
+        return array.numpy().copy() if self.mirror else array.numpy()
 
     def bind(self, name: str) -> np.ndarray:
         if name not in self._data_views:
-            self._data_views[name] = getattr(self.data, name).numpy()
+            self._data_views[name] = self._host(getattr(self.data, name))
         return self._data_views[name]
 
     def expand(self, name: str) -> np.ndarray:
@@ -63,12 +70,12 @@ class WarpPhysics:
             per_env = np.repeat(shared[:1], self.num_envs, axis=0)
             array = wp.array(per_env, dtype=getattr(self.model, name).dtype, device=self.device)
             setattr(self.model, name, array)
-            self._model_views[name] = array.numpy()
+            self._model_views[name] = self._host(array)
             self._graph = None  # the captured graph points at the old array
         return self._model_views[name]
 
     def _upload(self, model_fields: bool = False) -> None:
-        if not self._mirrored:
+        if not self.mirror:
             return
         for name, view in self._data_views.items():
             getattr(self.data, name).assign(view)
@@ -77,7 +84,7 @@ class WarpPhysics:
                 getattr(self.model, name).assign(view)
 
     def _download(self) -> None:
-        if not self._mirrored:
+        if not self.mirror:
             return
         for name, view in self._data_views.items():
             view[:] = getattr(self.data, name).numpy()
