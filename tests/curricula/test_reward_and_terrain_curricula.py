@@ -55,7 +55,7 @@ def test_the_env_moves_an_env_that_walked_far_to_the_next_terrain():
     env = LocomotionEnv(config, make_curriculum("terrain_progression", seed=0))
     assert env.terrain_level.tolist() == [0, 1] and env.terrain.kinds == ("flat", "rough")
     rough_geom = env.model.geom("terrain_rough").id
-    assert env.batch.expand("geom_pos")[0, rough_geom, 2] == -PARKED_DEPTH
+    assert env.physics.expand("geom_pos")[0, rough_geom, 2] == -PARKED_DEPTH
     for _ in range(round(0.1 / env.dt) - 1):
         env.step(np.zeros((2, 12)))
     env.episode_distance[:] = [9.0, 0.0]  # env 0 walked far; env 1 stood still under its command
@@ -63,5 +63,5 @@ def test_the_env_moves_an_env_that_walked_far_to_the_next_terrain():
     result = env.step(np.zeros((2, 12)))
     assert result.time_outs.all()
     assert env.terrain_level.tolist() == [1, 0] and env.terrain.env_terrain.tolist() == ["rough", "flat"]
-    assert env.batch.expand("geom_pos")[0, rough_geom, 2] == 0.0
+    assert env.physics.expand("geom_pos")[0, rough_geom, 2] == 0.0
     assert result.log["env/terrain_level"] == 0.5

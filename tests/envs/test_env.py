@@ -22,7 +22,7 @@ def _level_and_moving(env, ids, vx):
     env.qpos[ids, 3:7] = (1.0, 0.0, 0.0, 0.0)
     env.qvel[ids, :] = 0.0
     env.qvel[ids, 0] = vx
-    env.batch.forward(ids)
+    env.physics.forward(ids)
 
 
 def test_forward_velocity_tracks_a_forward_command_and_not_a_backward_one():
@@ -40,7 +40,7 @@ def test_yaw_rotates_the_world_velocity_into_the_body_frame():
     env.qpos[:, 3:7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
     env.qvel[:, :] = 0.0
     env.qvel[:, 1] = 1.0  # world +y: straight ahead
-    env.batch.forward()
+    env.physics.forward()
     env.step(np.zeros((2, 12)))
     assert env.state.lin_vel[0, 0] > 0.5 and abs(env.state.lin_vel[0, 1]) < 0.3
 
@@ -179,7 +179,7 @@ def test_a_fall_after_two_seconds_scores_as_a_failure_for_the_curriculum():
     for step in range(env.max_episode_steps):
         if step == round(2.0 / env.dt):  # env 0 is turned upside down after 2 s of standing perfectly still
             env.qpos[0, 3:7] = (0.0, 1.0, 0.0, 0.0)
-            env.batch.forward([0])
+            env.physics.forward(np.array([0]))
         env.step(np.zeros((2, 12)))
     (fell_lin, _), (full_lin, _) = recorder.events[:2]
     assert full_lin > 0.9 and fell_lin <= 0.15 * full_lin

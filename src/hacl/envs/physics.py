@@ -35,7 +35,7 @@ class Physics(Protocol):
 
     def reset(self, ids: np.ndarray, keyframe: int) -> None: ...
 
-    def forward(self, ids: np.ndarray) -> None: ...
+    def forward(self, ids: np.ndarray | None = None) -> None: ...
 
     def set_const(self, ids: np.ndarray | None = None) -> None: ...
 
@@ -60,8 +60,8 @@ class BatchPhysics:
     def reset(self, ids: np.ndarray, keyframe: int) -> None:
         self.batch.reset(ids, keyframe=keyframe, stage=mujoco.mjtStage.mjSTAGE_NONE)
 
-    def forward(self, ids: np.ndarray) -> None:
-        self.batch.forward(ids)
+    def forward(self, ids: np.ndarray | None = None) -> None:
+        self.batch.forward() if ids is None else self.batch.forward(ids)
 
     def set_const(self, ids: np.ndarray | None = None) -> None:
         self.batch.set_const() if ids is None else self.batch.set_const(ids)

@@ -102,7 +102,7 @@ class WarpPhysics:
             self.bind(name)[ids] = value[keyframe]
         self._upload()
 
-    def forward(self, ids: np.ndarray) -> None:
+    def forward(self, ids: np.ndarray | None = None) -> None:
         """Every world's derived quantities (positions, contacts, sensors) from its state: cheaper on a GPU
         than picking worlds, and the same for the others."""
         self._upload()
