@@ -12,6 +12,9 @@ from hacl.envs.rewards import RewardScales
 from hacl.envs.terrains import TerrainConfig
 from hacl.errors import HaclError
 
+BACKENDS = ("cpu", "warp")
+"""Physics engines behind hacl.envs.physics: mujoco.batch on the CPU, MuJoCo Warp."""
+
 
 @dataclass(frozen=True)
 class SolverConfig:
@@ -101,8 +104,8 @@ class EnvConfig:
                 "action_clip and contact_force_threshold must be positive and max_tilt in (0, pi], got "
                 f"{self.action_clip}, {self.contact_force_threshold} and {self.max_tilt}"
             )
-        if self.backend not in ("cpu", "warp"):
-            raise HaclError(f"unknown physics backend '{self.backend}' (known: cpu, warp)")
+        if self.backend not in BACKENDS:
+            raise HaclError(f"unknown physics backend '{self.backend}' (known: {', '.join(BACKENDS)})")
         if self.push_interval_s < 0 or self.push_velocity < 0:
             raise HaclError("push_interval_s and push_velocity must be >= 0")
         if self.history_length < 1:

@@ -21,9 +21,8 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from hacl.envs.config import BACKENDS
 from hacl.errors import HaclError
-
-BACKENDS = ("cpu", "warp")
 
 
 class Physics(Protocol):

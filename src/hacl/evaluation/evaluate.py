@@ -26,7 +26,7 @@ from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.terrains import TERRAINS, terrain_height
 from hacl.errors import HaclError
 from hacl.evaluation import metrics
-from hacl.evaluation.statistics import mean_ci, proportion_ci
+from hacl.evaluation.statistics import finite_mean_ci, proportion_ci
 
 Policy = Callable[[dict[str, np.ndarray]], np.ndarray]
 """Numpy observation groups of all envs to their actions (n, 12)."""
@@ -234,9 +234,8 @@ def summarize(per_episode: dict[str, np.ndarray], commands: np.ndarray) -> list[
                 low, high = proportion_ci(int(values.sum()), len(values))
                 row |= {"success": float(values.mean()), "success_ci_low": low, "success_ci_high": high}
                 continue
-            finite = values[np.isfinite(values)]
-            mean, half = mean_ci(finite) if len(finite) else (float("nan"), float("nan"))
-            row |= {name: mean, f"{name}_ci": half, f"{name}_n": len(finite)}
+            mean, half, n = finite_mean_ci(values)
+            row |= {name: mean, f"{name}_ci": half, f"{name}_n": n}
         rows.append(row)
     return rows
 

@@ -11,7 +11,7 @@ import numpy as np
 from hacl.curricula.base import Curriculum, curriculum_label
 from hacl.evaluation import metrics, plots
 from hacl.evaluation.evaluate import METRICS, TRANSFER_CONDITIONS, EvalConfig, evaluate_policy, summarize, write_json
-from hacl.evaluation.statistics import format_ci, mean_ci
+from hacl.evaluation.statistics import finite_mean_ci, format_ci
 from hacl.serialization import make_output_folder, plain
 from hacl.training.config import TrainConfig
 from hacl.training.policies import load_policies
@@ -212,9 +212,8 @@ def aggregate(results: list[dict[str, Any]], out: Path) -> dict[str, Any]:
         merged["episodes"] = sum(r["results"][terrain]["nominal"][i]["episodes"] for r in results)
         for name in METRICS:
             values = np.array([r["results"][terrain]["nominal"][i][name] for r in results], dtype=np.float64)
-            values = values[np.isfinite(values)]
-            mean, half = mean_ci(values) if len(values) else (float("nan"), float("nan"))
-            merged |= {name: mean, f"{name}_ci": half, f"{name}_n": len(values)}
+            mean, half, n = finite_mean_ci(values)
+            merged |= {name: mean, f"{name}_ci": half, f"{name}_n": n}
         rows.append(merged)
     summary = {"runs": [r["run"] for r in results], "terrain": terrain, "rows": rows}
     write_json(out / "eval.json", summary)

@@ -30,11 +30,22 @@ def proportion_ci(successes: int, trials: int, confidence: float = 0.95) -> tupl
     return float(max(centre - half, 0.0)), float(min(centre + half, 1.0))
 
 
+def _finite(values: Sequence[float] | np.ndarray) -> np.ndarray:
+    x = np.asarray(values, dtype=np.float64)
+    return x[np.isfinite(x)]
+
+
 def finite_mean(values: Sequence[float] | np.ndarray) -> float:
     """Mean of the finite values; NaN when there are none."""
-    x = np.asarray(values, dtype=np.float64)
-    x = x[np.isfinite(x)]
+    x = _finite(values)
     return float(x.mean()) if len(x) else math.nan
+
+
+def finite_mean_ci(values: Sequence[float] | np.ndarray) -> tuple[float, float, int]:
+    """Mean, CI half-width and count of the finite values (a NaN metric, e.g. no steady time, is left out);
+    NaN, NaN, 0 when there are none."""
+    x = _finite(values)
+    return (*mean_ci(x), len(x)) if len(x) else (math.nan, math.nan, 0)
 
 
 def format_ci(mean: float, half: float, digits: int = 2, n: int | None = None) -> str:
@@ -51,8 +62,5 @@ def format_ci(mean: float, half: float, digits: int = 2, n: int | None = None) -
 
 def summarise(values: Sequence[float], digits: int = 2) -> str:
     """``mean ± CI (n)`` over the finite values (seeds, runs)."""
-    x = np.asarray(values, dtype=np.float64)
-    x = x[np.isfinite(x)]
-    if len(x) == 0:
-        return format_ci(math.nan, math.nan, digits, 0)
-    return format_ci(*mean_ci(x), digits, len(x))
+    mean, half, n = finite_mean_ci(values)
+    return format_ci(mean, half, digits, n)

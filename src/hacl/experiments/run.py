@@ -23,6 +23,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from hacl.envs.config import BACKENDS
 from hacl.errors import HaclError
 from hacl.evaluation.statistics import finite_mean, summarise
 from hacl.experiments import definitions
@@ -57,8 +58,8 @@ class ExperimentConfig:
     def __post_init__(self) -> None:
         if self.scale not in definitions.SCALES:
             raise HaclError(f"unknown scale '{self.scale}' (known: {', '.join(definitions.SCALES)})")
-        if self.backend not in ("cpu", "warp"):
-            raise HaclError(f"unknown physics backend '{self.backend}' (known: cpu, warp)")
+        if self.backend not in BACKENDS:
+            raise HaclError(f"unknown physics backend '{self.backend}' (known: {', '.join(BACKENDS)})")
         if self.engine not in ("local", "ray"):
             raise HaclError(f"unknown engine '{self.engine}' (known: local, ray)")
         if self.workers < 1 or self.cpus_per_trial < 1:
