@@ -12,6 +12,7 @@ from hacl.curricula.grid import CommandGrid
 from hacl.curricula.uniform import Uniform
 from hacl.envs.config import EnvConfig
 from hacl.envs.locomotion import LocomotionEnv
+from hacl.envs.observations import POLICY_NAMES
 from hacl.envs.randomization import COLUMN, GO1_MASS, PRIVILEGED_PARAMETERS, RandomizationConfig, sample_parameters
 from hacl.envs.terrains import TERRAINS, TerrainConfig
 
@@ -235,3 +236,23 @@ def test_rsl_rl_vec_env_view():
     assert rewards.shape == (3,) and dones.dtype == torch.long
     assert extras["time_outs"].all() and dones.all()  # 0.1 s = 5 control steps
     assert "episode/r_lin" in extras["log"]
+
+
+def test_heading_hold_steers_back_to_the_heading_and_the_curriculum_keeps_its_command():
+    commands = ((1.0, 0.0, 0.0), (1.0, 0.0, 0.5))
+    held = dataclasses.replace(QUIET, heading_gain=0.5, heading_correction_limit=1.0)
+    env = LocomotionEnv(held, make_curriculum("fixed_command", commands=commands))
+    turned = env.target_heading + np.array([0.4, -3.0])  # env 0 turned left of its target; env 1 far right
+    env.qpos[:, 3:7] = np.stack([np.cos(turned / 2), 0 * turned, 0 * turned, np.sin(turned / 2)], axis=1)
+    env.physics.forward()
+    env.step(np.zeros((2, 12)))
+    # the target turned by wz * dt in the step; env 1's correction saturates at the limit
+    assert env.heading_correction[0] == pytest.approx(-0.2, abs=0.02)
+    assert env.heading_correction[1] == pytest.approx(1.0)
+    assert env.commands.tolist() == [list(c) for c in commands]
+    assert env.policy_commands[:, 2] == pytest.approx([-0.2, 1.5], abs=0.02)
+    wz_column = POLICY_NAMES.index("command_wz")
+    assert env.observations["policy"][:, wz_column] == pytest.approx(env.policy_commands[:, 2] * 0.25, abs=1e-6)
+    off = LocomotionEnv(QUIET, make_curriculum("fixed_command", commands=commands))
+    off.step(np.zeros((2, 12)))
+    assert off.policy_commands.tolist() == off.commands.tolist()

@@ -80,6 +80,11 @@ class EnvConfig:
     """Tilt (rad) beyond which an episode ends (tip-over)."""
     contact_force_threshold: float = 1.0
     """Trunk or thigh touch force (N) that ends an episode."""
+    heading_gain: float = 0.0
+    """Heading hold (hacl.envs.heading): rad/s of turn-rate correction per rad of heading error (legged_gym:
+    0.5); 0: the policy sees the curriculum's turn rate as it is (the paper)."""
+    heading_correction_limit: float = 1.0
+    """Largest heading correction added to the commanded turn rate (rad/s)."""
     history_length: int = 15
     """Policy observations stacked in the student's history group."""
     seed: int = 0
@@ -108,6 +113,8 @@ class EnvConfig:
             raise HaclError(f"unknown physics backend '{self.backend}' (known: {', '.join(BACKENDS)})")
         if self.push_interval_s < 0 or self.push_velocity < 0:
             raise HaclError("push_interval_s and push_velocity must be >= 0")
+        if self.heading_gain < 0 or self.heading_correction_limit < 0:
+            raise HaclError("heading_gain and heading_correction_limit must be >= 0")
         if self.history_length < 1:
             raise HaclError(f"history_length must be >= 1, got {self.history_length}")
 

@@ -26,6 +26,7 @@ from hacl.envs import observations as obs_terms
 from hacl.envs import terms
 from hacl.envs.config import EnvConfig
 from hacl.envs.episodes import curriculum_signal, episode_log
+from hacl.envs.heading import heading_correction, wrap_angle, yaw_angle
 from hacl.envs.model import build_model
 from hacl.envs.physics import make_physics
 from hacl.envs.randomization import COLUMN, COM_OFFSET, PRIVILEGED_PARAMETERS, sample_parameters
@@ -100,6 +101,10 @@ class LocomotionEnv:
 
         # Buffers.
         self.commands = np.zeros((n, 3))
+        """(n, 3) each env's command from the curriculum (what it judges and evaluation reports)."""
+        self.heading_correction = np.zeros(n)
+        """(n,) turn rate the heading hold adds to the command (rad/s; see :attr:`policy_commands`)."""
+        self.target_heading = np.zeros(n)
         self.bins = np.zeros(n, dtype=np.int64)
         self.parameters = sample_parameters(config.randomization, n, self.rng, self.robot.total_mass)
         self.actions = np.zeros((n, NUM_JOINTS))
@@ -123,6 +128,7 @@ class LocomotionEnv:
         self.history = np.zeros((n, config.history_length, obs_terms.POLICY_DIM))
         self.state = obs_terms.read_state(self.qpos, self.qvel)
         self.reset_envs(np.arange(n))
+        self._hold_heading()
         if config.stagger_episodes:
             self.episode_step[:] = self.rng.integers(0, self.max_episode_steps, n)
         self.observations = self._observe(fill_history=np.arange(n))
@@ -141,6 +147,7 @@ class LocomotionEnv:
         yaw = self.rng.uniform(-np.pi, np.pi, m)
         self.qpos[ids, 2] = self.robot.standing_height + self.terrain.spawn_height[ids] + 0.02
         self.qpos[ids, 3:7] = np.stack([np.cos(yaw / 2), np.zeros(m), np.zeros(m), np.sin(yaw / 2)], axis=1)
+        self.target_heading[ids] = yaw
         self.qpos[ids, 7:] = self.default_pose + self.rng.uniform(-0.1, 0.1, (m, NUM_JOINTS))
         self.qvel[ids, :6] = self.rng.uniform(-0.3, 0.3, (m, 6))
         self.ctrl[ids] = self.default_pose
@@ -228,6 +235,7 @@ class LocomotionEnv:
         self.reset_envs(done_ids)
         if cfg.command_resample_s is not None:
             self._resample_commands()
+        self._hold_heading()
         self.timings["reset"] += (now := time.perf_counter()) - start
         self.observations = self._observe(fill_history=done_ids)
         self.timings["observe"] += time.perf_counter() - now
@@ -282,7 +290,7 @@ class LocomotionEnv:
         self.feet_air_time *= ~foot_contact
         return terms.StepData(
             state=state,
-            commands=self.commands,
+            commands=self.policy_commands,
             actions=self.actions,
             last_actions=self.last_actions,
             last_joint_vel=self.last_joint_vel,
@@ -337,6 +345,23 @@ class LocomotionEnv:
         self.episode_r_ang[ids] = 0.0
         self.steps_run[ids] = 0
         self.bins[ids], self.commands[ids] = self.curriculum.sample(ids)
+        self.target_heading[ids] = yaw_angle(self.qpos[ids, 3:7])
+
+    def _hold_heading(self) -> None:
+        """Turn each env's target heading by its commanded rate; set the commands the policy sees next."""
+        cfg = self.config
+        self.target_heading = wrap_angle(self.target_heading + self.commands[:, 2] * self.dt)
+        yaw = yaw_angle(self.qpos[:, 3:7])
+        self.heading_correction = heading_correction(
+            self.target_heading, yaw, cfg.heading_gain, cfg.heading_correction_limit
+        )
+
+    @property
+    def policy_commands(self) -> np.ndarray:
+        """(n, 3) the commands the policy sees and is rewarded on: ``commands`` behind the heading hold."""
+        held = self.commands.copy()
+        held[:, 2] += self.heading_correction
+        return held
 
     def _push(self) -> None:
         cfg = self.config
@@ -348,7 +373,7 @@ class LocomotionEnv:
 
     def _observe(self, fill_history: np.ndarray) -> dict[str, np.ndarray]:
         noise = obs_terms.noise_vector(self.config.noise)
-        policy_clean = obs_terms.policy_observation(self.state, self.commands, self.default_pose, self.actions)
+        policy_clean = obs_terms.policy_observation(self.state, self.policy_commands, self.default_pose, self.actions)
         policy = policy_clean + noise * self.rng.uniform(-1.0, 1.0, policy_clean.shape)
         self.history[:, :-1] = self.history[:, 1:]
         self.history[:, -1] = policy
@@ -365,6 +390,8 @@ class LocomotionEnv:
     # ------------------------------------------------------------------ checkpoints
     BUFFERS = (
         "commands",
+        "heading_correction",
+        "target_heading",
         "bins",
         "parameters",
         "actions",

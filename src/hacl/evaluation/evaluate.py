@@ -22,6 +22,7 @@ import numpy as np
 
 from hacl.curricula import make_curriculum
 from hacl.envs.config import EnvConfig
+from hacl.envs.heading import yaw_angle
 from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.terrains import TERRAINS, terrain_height
 from hacl.errors import HaclError
@@ -167,12 +168,7 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
         )
         for name, value in step_penalties.items():
             penalties.setdefault(name, []).append(value)
-        quat = env.qpos[:, 3:7]
-        record["yaw"].append(
-            np.arctan2(
-                2 * (quat[:, 0] * quat[:, 3] + quat[:, 1] * quat[:, 2]), 1 - 2 * (quat[:, 2] ** 2 + quat[:, 3] ** 2)
-            )
-        )
+        record["yaw"].append(yaw_angle(env.qpos[:, 3:7]))
         record["lin_vel"].append(state.lin_vel)
         record["ang_vel"].append(state.ang_vel)
         record["vel"].append(env.qvel[:, :2].copy())

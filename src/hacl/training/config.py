@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Literal, Union
 
 import torch
 import tyro
@@ -143,18 +144,20 @@ class TrainConfig:
         return Path(self.log_dir) / name
 
 
-PRESETS: dict[str, dict[str, Any]] = {
-    "default": {},
-    "cpu": {"num_envs": 1024, "hidden_dims": (256, 128, 64)},
-}
-"""default: the paper's 4096 envs and 512-256-128 MLPs; cpu: 1024 envs and 256-128-64 for 2 cores."""
+def _cpu_recipe(config: TrainConfig) -> TrainConfig:
+    """1024 envs and 256-128-64 MLPs for 2 cores, and the speed recipe measured in docs/training.md ("The cpu
+    preset's recipe"): the heading hold (legged_gym's gain 0.5)."""
+    env = dataclasses.replace(config.env, num_envs=1024, heading_gain=0.5)
+    policy = dataclasses.replace(config.policy, hidden_dims=(256, 128, 64))
+    return dataclasses.replace(config, env=env, policy=policy)
+
+
+PRESETS: dict[str, Callable[[TrainConfig], TrainConfig]] = {"default": lambda config: config, "cpu": _cpu_recipe}
+"""default: the paper's setup (4096 envs, 512-256-128 MLPs); cpu: this 2-core machine's setup and recipe."""
 
 
 def apply_preset(config: TrainConfig, preset: str) -> TrainConfig:
-    """The config with a preset's env count and network applied."""
+    """The config with a preset applied (before any command-line field, which wins)."""
     if preset not in PRESETS:
         raise HaclError(f"unknown preset '{preset}' (known: {', '.join(PRESETS)})")
-    values = PRESETS[preset]
-    env = dataclasses.replace(config.env, num_envs=values.get("num_envs", config.env.num_envs))
-    policy = dataclasses.replace(config.policy, hidden_dims=values.get("hidden_dims", config.policy.hidden_dims))
-    return dataclasses.replace(config, env=env, policy=policy)
+    return PRESETS[preset](config)
