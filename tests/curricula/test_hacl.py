@@ -152,7 +152,14 @@ def test_spread_ranking_by_hand_and_invariant_to_the_level_of_the_returns():
     grid = GridConfig(limits=(2.0, 1.0, 1.0), bins=(8, 2, 2), initial=(1.0, 1.0, 1.0))
     shapes = []
     for level in (0.9, 0.5):
-        c = make_curriculum("hacl", grid=grid, spread_temperature=0.5, frontier_floor=0.0, expansion=NO_EXPANSION)
+        c = make_curriculum(
+            "hacl",
+            grid=grid,
+            spread_temperature=0.5,
+            frontier_floor=0.0,
+            axis_frontier_share=0.0,
+            expansion=NO_EXPANSION,
+        )
         n = c.grid.num_bins
         predicted = level + 0.05 * np.cos(np.arange(n, dtype=np.float64))
         _with_fixed_scores(c, np.stack([predicted, predicted], axis=1))
@@ -217,3 +224,22 @@ def test_compare_predictor_reports_how_far_apart_the_two_distributions_are():
         bins, commands = same.sample(64)
         same.update(bins, *_forward_rewards(commands, rng))
     assert same.stats()["kl_compare_predictor"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_each_growing_axis_frontier_keeps_its_share_of_the_draws():
+    """A thin vx frontier in a wide box (vx 1.5 against wz 3: ~7 % of the volume), predicted to do badly, still
+    gets ``axis_frontier_share`` of the draws; without the share it gets what the per-cell floor leaves it."""
+    grid = GridConfig(initial=(1.5, 1.0, 3.0))
+    shares = {}
+    for share in (0.1, 0.0):
+        c = make_curriculum("hacl", grid=grid, axis_frontier_share=share, expansion=NO_EXPANSION)
+        vx_edge = c.grid.cell_high[:, 0] >= 1.5
+        predicted = np.where(vx_edge | (c.grid.cell_low[:, 0] <= -1.5), 0.2, 0.9)
+        _with_fixed_scores(c, np.stack([predicted, predicted], axis=1))
+        for _ in range(20):
+            c.update([0], [0.5], [0.5])
+        (vx_frontier,) = c.expansion.open_axis_frontiers[:1]  # vx, then wz (vy is at its limit)
+        shares[share] = c.probabilities()[vx_frontier].sum()
+        volume = c.volume()
+        assert volume[vx_frontier].sum() / volume.sum() < 0.1
+    assert shares[0.1] == pytest.approx(0.1) and shares[0.0] < 0.06

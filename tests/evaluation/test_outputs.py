@@ -11,9 +11,10 @@ import pytest
 import torch
 
 from hacl.envs import EnvConfig
+from hacl.errors import HaclError
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.export import export_run
-from hacl.evaluation.report import evaluate_runs
+from hacl.evaluation.report import evaluate_run, evaluate_runs
 from hacl.evaluation.video import PlayConfig, play
 from hacl.training.config import PolicyConfig, TrainConfig
 from hacl.training.policies import load_policies
@@ -65,6 +66,14 @@ def test_eval_writes_tables_and_plots_from_the_logged_data(runs, tmp_path):
         assert sum(float(r["probability"]) for r in heat if int(r["iteration"]) == iteration) == pytest.approx(1.0)
     summary = json.loads((tmp_path / "eval.json").read_text())
     assert len(summary["runs"]) == 2 and summary["rows"][0]["success_n"] == 2
+    assert saved["heading_gain"] == 0.0 and "heading hold gain 0 (0: none)" in markdown
+
+
+def test_eval_can_run_a_policy_behind_another_heading_hold(runs, tmp_path):
+    result = evaluate_run(runs[0], dataclasses.replace(TINY_EVAL, heading_gain=0.5), tmp_path)
+    assert result["heading_gain"] == 0.5 and "heading hold gain 0.5" in (tmp_path / "eval.md").read_text()
+    with pytest.raises(HaclError, match="heading_gain must be >= 0"):
+        EvalConfig(heading_gain=-1.0)
 
 
 def test_export_round_trip_matches_the_torch_policy(runs, tmp_path):

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from hacl.curricula.base import Curriculum
-from hacl.curricula.grid import CommandGrid
+from hacl.curricula.grid import AXES, CommandGrid
 from hacl.errors import HaclError
 
 
@@ -63,7 +63,7 @@ class RangeExpansion:
         for axis in range(3):
             if self.half_width[axis] >= self.grid.limits[axis]:
                 continue
-            on_frontier = self._frontier[axis][bin_ids]
+            on_frontier = self.axis_frontiers[axis][bin_ids]
             self._sums[axis] += (r_lin[on_frontier].sum(), r_ang[on_frontier].sum())
             self._counts[axis] += int(on_frontier.sum())
             if self._counts[axis] >= cfg.min_episodes:
@@ -80,9 +80,12 @@ class RangeExpansion:
     def _set_frontier(self) -> None:
         """Recompute the frontier masks of the current box (only when it changes: samplers read them per draw)."""
         core = self.grid.initial if self.config.judged_on == "core" else None
-        self._frontier = self.grid.frontier_masks(self.half_width, core)
+        self.axis_frontiers = self.grid.frontier_masks(self.half_width, core)
+        """(3, N): each axis's frontier cells, where its window collects episodes."""
         self.open_frontier = self.grid.open_frontier(self.half_width, core)
         """Cells on the edge of an axis that can still grow: where eq. 10's next decisions are judged."""
+        self.open_axis_frontiers = self.axis_frontiers[self.half_width < self.grid.limits]
+        """(open axes, N): each growing axis's own frontier cells (their union is ``open_frontier``)."""
 
     def state_dict(self) -> dict:
         return {
@@ -117,6 +120,16 @@ class ExpandingCurriculum(Curriculum):
     def frontier(self) -> np.ndarray:
         """The cells eq. 10 judges (by ``expansion.judged_on``)."""
         return self.expansion.open_frontier
+
+    def stats(self) -> dict[str, float]:
+        """The base statistics, and per axis the share of draws its frontier gets (0 once it stopped growing)."""
+        p = self.probabilities()
+        growing = self.half_width < self.grid.limits
+        shares = {
+            f"frontier_draw_share_{axis}": float(p[cells].sum()) if open_ else 0.0
+            for axis, cells, open_ in zip(AXES, self.expansion.axis_frontiers, growing, strict=True)
+        }
+        return super().stats() | shares
 
     def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         raise NotImplementedError

@@ -73,6 +73,10 @@ class HACLConfig:
     frontier_floor: float = 0.5
     """Leaky rule: an open frontier cell (where eq. 10 judges) is drawn at least this fraction as often as
     under uniform sampling of the box, whatever its predicted return."""
+    axis_frontier_share: float = 0.1
+    """Leaky rule: each growing axis's frontier cells together get at least this share of the draws (spread
+    over them by volume), so that an axis whose frontier is a thin slice of a wide box (vx once wz has grown)
+    is still judged and trained on; 0 switches it off (docs/curricula.md)."""
     initial_weight: float = 0.0
     """Weight of a bin before its first update (all equal: pi_meta starts uniform)."""
     compare_predictor: PredictorName | None = None
@@ -111,6 +115,8 @@ class HACLConfig:
                 f"hacl.leak must lie in (0, 1] and hacl.frontier_floor in [0, 1], "
                 f"got {self.leak} and {self.frontier_floor}"
             )
+        if not 0.0 <= self.axis_frontier_share <= 1.0 / 3.0:
+            raise HaclError(f"hacl.axis_frontier_share must lie in [0, 1/3], got {self.axis_frontier_share}")
         if not 0.0 <= self.initial_weight <= 1.0:
             raise HaclError(f"hacl.initial_weight must lie in [0, 1], got {self.initial_weight}")
         if min(self.hidden_dim, self.embed_dim, self.bptt_length) < 1 or self.learning_rate <= 0:
@@ -198,13 +204,20 @@ class HAGreedy:
             w = w + cfg.kappa * u[active]
         self.weights[active] = np.clip(w, 0.0, 1.0)
 
-    def probabilities(self, volume: np.ndarray, frontier: np.ndarray) -> np.ndarray:
-        """pi_meta by eq. 8 (and, under the leaky rule, the temperature and the frontier floor)."""
+    def probabilities(self, volume: np.ndarray, axis_frontiers: np.ndarray) -> np.ndarray:
+        """pi_meta by eq. 8 (and, under the leaky rule, the ranking and the frontier floors). ``axis_frontiers``:
+        (open axes, N) masks of each growing axis's frontier cells."""
         cfg = self.config
         if cfg.weight_rule != "leaky":
             return normalise(self.weights, volume, cfg.eps)
         p = normalise(self._ranked(volume > 0), volume)
+        frontier = axis_frontiers.any(axis=0)
         floor = cfg.frontier_floor * volume / volume.sum()
+        for cells in axis_frontiers:
+            if cells.any():
+                floor = np.where(
+                    cells, np.maximum(floor, cfg.axis_frontier_share * volume / volume[cells].sum()), floor
+                )
         raised = frontier & (p < floor)
         if not raised.any():
             return p
@@ -260,7 +273,7 @@ class HACL(ExpandingCurriculum):
         return self.sampler.weights
 
     def probabilities(self) -> np.ndarray:
-        return self.sampler.probabilities(self.volume(), self.frontier())
+        return self.sampler.probabilities(self.volume(), self.expansion.open_axis_frontiers)
 
     def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         active = self.active
@@ -297,7 +310,7 @@ class HACL(ExpandingCurriculum):
             "predictor_loss": self.predictor.last_loss,
         }
         if self.twin is not None:
-            q = self.twin.probabilities(volume, self.frontier())
+            q = self.twin.probabilities(volume, self.expansion.open_axis_frontiers)
             support = p > 0
             out["kl_compare_predictor"] = float(np.sum(p[support] * np.log(p[support] / q[support])))
         return out

@@ -84,6 +84,8 @@ class EvalConfig:
     """Also evaluate under the out-of-range conditions of TRANSFER_CONDITIONS."""
     checkpoint: str = "last.pt"
     """Checkpoint file under RUN/checkpoints/."""
+    heading_gain: float | None = None
+    """The evaluation env's heading hold (hacl.envs.heading): None as the run trained; 0 evaluates without it."""
 
     def __post_init__(self) -> None:
         if self.episodes < 1 or not self.seeds or not (self.vx or self.wz):
@@ -94,6 +96,8 @@ class EvalConfig:
         unknown = set(self.terrains) - set(TERRAINS) - {"all"}
         if unknown:
             raise HaclError(f"unknown terrain(s) {sorted(unknown)} (known: {', '.join(TERRAINS)}, all)")
+        if self.heading_gain is not None and not self.heading_gain >= 0:
+            raise HaclError(f"heading_gain must be >= 0, got {self.heading_gain}")
 
     @property
     def terrain_list(self) -> tuple[str, ...]:
@@ -247,7 +251,10 @@ def evaluate_policy(
     per_seed = []
     for seed in config.seeds:
         env = eval_env_config(env_config, len(commands) * config.episodes, terrain, seed, config.duration_s)
-        traj = rollout(policy, dataclasses.replace(env, randomization=randomization), commands, config.duration_s)
+        env = dataclasses.replace(env, randomization=randomization)
+        if config.heading_gain is not None:
+            env = dataclasses.replace(env, heading_gain=config.heading_gain)
+        traj = rollout(policy, env, commands, config.duration_s)
         per_seed.append(episode_metrics(traj, config.steady_from_s))
     return {k: np.concatenate([m[k] for m in per_seed]) for k in per_seed[0]}, traj
 

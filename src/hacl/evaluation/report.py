@@ -65,6 +65,7 @@ def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> 
         "robot": env_config.robot,
         "curriculum": curriculum_label(policies.config.curriculum),
         "seed": policies.config.seed,
+        "heading_gain": env_config.heading_gain if config.heading_gain is None else config.heading_gain,
         "eval_config": plain(config),
         "stability_weights": metrics.weights_table(),
         "notes": [COT_NOTE, S_NOTE],
@@ -131,7 +132,8 @@ def markdown(result: dict[str, Any]) -> str:
         f"{result['iteration']}; {config['policy']} policy, deterministic; {config['episodes']} episodes per command "
         f"and seed, seeds {config['seeds']}, {config['duration_s']} s each, "
         f"steady part from {config['steady_from_s']} s; "
-        "the run's domain randomisation, no pushes. Mean ± 95 % CI over episodes.",
+        f"the run's domain randomisation, no pushes, heading hold gain {result.get('heading_gain', 0.0):g} "
+        "(0: none). Mean ± 95 % CI over episodes.",
         "",
         f"## Command sweep ({terrains[0]})",
         "",
