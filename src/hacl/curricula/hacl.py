@@ -18,10 +18,10 @@ the bins with the highest predicted return while ignoring the low-return bins"):
 ``w <- clip((1 - lambda) w + kappa u, 0, 1)`` has the fixed point ``kappa u / lambda`` (``= u`` at the
 defaults), so ``pi_meta`` ranks bins by predicted return for the whole run: ``pi ∝ exp(z / T)``, ``z`` the
 weight relative to the spread of the active weights (``ranking="spread"``; ``"absolute"``,
-``pi ∝ (w + eps)^(1 / T)``, turns uniform once every bin is predicted high); and a floor on the frontier
-cells (a share of what uniform sampling would give them) keeps the frontier that eq. 10 judges from
-starving. ``"centered"`` (``u - mean_active(u)``) is kept for comparison. docs/curricula.md has the
-measurements that chose the default.
+``pi ∝ (w + eps)^(1 / T)``, turns uniform once every bin is predicted high); and floors on the frontier
+cells (a share of what uniform sampling would give each, and a share of all draws for each growing axis)
+keep the frontier that eq. 10 judges from starving. ``"centered"`` (``u - mean_active(u)``) is kept for
+comparison. docs/curricula.md has the measurements that chose the default.
 """
 
 from __future__ import annotations
