@@ -256,3 +256,14 @@ def test_heading_hold_steers_back_to_the_heading_and_the_curriculum_keeps_its_co
     off = LocomotionEnv(QUIET, make_curriculum("fixed_command", commands=commands))
     off.step(np.zeros((2, 12)))
     assert off.policy_commands.tolist() == off.commands.tolist()
+
+
+def test_only_positive_rewards_clips_the_step_reward_at_zero():
+    rewards = {}
+    for clip in (False, True):
+        env = LocomotionEnv(dataclasses.replace(QUIET, only_positive_rewards=clip))
+        env.commands[:] = [[3.0, 0.0, 0.0], [0.0, 0.0, 0.0]]  # env 0 stands under a 3 m/s command: penalties win
+        env.step(np.full((2, 12), 5.0))
+        rewards[clip] = env.step(np.full((2, 12), -5.0)).rewards
+    assert rewards[False][0] < 0.0
+    assert rewards[True][0] == 0.0 and np.all(rewards[True] >= 0.0)

@@ -215,6 +215,8 @@ class LocomotionEnv:
         penalty = 1.0 if self.curriculum is None else self.curriculum.penalty_scale(self.step_count)
         weighted = terms.weighted_rewards(values, cfg.rewards, self.dt, penalty)
         rewards = np.sum(list(weighted.values()), axis=0)
+        if cfg.only_positive_rewards:
+            rewards = np.maximum(rewards, 0.0)
         rewards[bad_action | blown_up] = 0.0
         self.last_joint_vel = data.state.joint_vel.copy()
         self.episode_r_lin += values["tracking_lin_vel"]
