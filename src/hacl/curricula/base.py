@@ -162,7 +162,7 @@ class Curriculum(ABC):
             "episodes": float(self.num_episodes),
             "dropped_events": float(self.num_dropped),
         }
-        return out | self._stats()
+        return out | self._frontier_stats(p) | self._stats()
 
     # ----------------------------------------------------------------- hooks on the env (optional)
     def penalty_scale(self, env_step: int) -> float:
@@ -203,6 +203,10 @@ class Curriculum(ABC):
 
     def _load_state(self, state: dict[str, Any]) -> None:
         return None
+
+    def _frontier_stats(self, p: np.ndarray) -> dict[str, float]:
+        """Frontier diagnostics beyond the shared ones, from the draw probabilities ``p`` stats() computed."""
+        return {}
 
     def _stats(self) -> dict[str, float]:
         return {}

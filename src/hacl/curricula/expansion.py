@@ -121,15 +121,13 @@ class ExpandingCurriculum(Curriculum):
         """The cells eq. 10 judges (by ``expansion.judged_on``)."""
         return self.expansion.open_frontier
 
-    def stats(self) -> dict[str, float]:
-        """The base statistics, and per axis the share of draws its frontier gets (0 once it stopped growing)."""
-        p = self.probabilities()
+    def _frontier_stats(self, p: np.ndarray) -> dict[str, float]:
+        """Per axis, the share of draws its frontier gets (0 once it stopped growing)."""
         growing = self.half_width < self.grid.limits
-        shares = {
+        return {
             f"frontier_draw_share_{axis}": float(p[cells].sum()) if open_ else 0.0
             for axis, cells, open_ in zip(AXES, self.expansion.axis_frontiers, growing, strict=True)
         }
-        return super().stats() | shares
 
     def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         raise NotImplementedError

@@ -99,6 +99,10 @@ class EvalConfig:
         if self.heading_gain is not None and not self.heading_gain >= 0:
             raise HaclError(f"heading_gain must be >= 0, got {self.heading_gain}")
 
+    def env_heading_gain(self, env_config: EnvConfig) -> float:
+        """The heading hold gain the evaluation env runs: the run's, unless ``heading_gain`` overrides it."""
+        return env_config.heading_gain if self.heading_gain is None else self.heading_gain
+
     @property
     def terrain_list(self) -> tuple[str, ...]:
         return TERRAINS if "all" in self.terrains else self.terrains
@@ -251,9 +255,7 @@ def evaluate_policy(
     per_seed = []
     for seed in config.seeds:
         env = eval_env_config(env_config, len(commands) * config.episodes, terrain, seed, config.duration_s)
-        env = dataclasses.replace(env, randomization=randomization)
-        if config.heading_gain is not None:
-            env = dataclasses.replace(env, heading_gain=config.heading_gain)
+        env = dataclasses.replace(env, randomization=randomization, heading_gain=config.env_heading_gain(env))
         traj = rollout(policy, env, commands, config.duration_s)
         per_seed.append(episode_metrics(traj, config.steady_from_s))
     return {k: np.concatenate([m[k] for m in per_seed]) for k in per_seed[0]}, traj

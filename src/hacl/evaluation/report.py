@@ -65,7 +65,7 @@ def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> 
         "robot": env_config.robot,
         "curriculum": curriculum_label(policies.config.curriculum),
         "seed": policies.config.seed,
-        "heading_gain": env_config.heading_gain if config.heading_gain is None else config.heading_gain,
+        "heading_gain": config.env_heading_gain(env_config),
         "eval_config": plain(config),
         "stability_weights": metrics.weights_table(),
         "notes": [COT_NOTE, S_NOTE],
