@@ -48,7 +48,7 @@ def test_yaw_rotates_the_world_velocity_into_the_body_frame():
 
 def test_friction_reaches_the_physics_and_the_privileged_observation():
     env = LocomotionEnv(QUIET)
-    env.parameters[:, 0] = [0.1, 1.5]
+    env.parameters[:, COLUMN["friction"]] = [0.1, 1.5]
     env._apply_parameters(np.arange(2))
     _level_and_moving(env, np.arange(2), 2.0)
     start = env.qpos[:, 0].copy()
@@ -64,10 +64,11 @@ def test_friction_reaches_the_physics_and_the_privileged_observation():
 def test_added_mass_and_motor_strength_reach_the_model():
     env = LocomotionEnv(dataclasses.replace(QUIET, randomization=RandomizationConfig()))
     trunk = env.trunk_id
-    np.testing.assert_allclose(env.body_mass[:, trunk], env.nominal_trunk_mass + env.parameters[:, 2])
-    kp = env.robot.kp * env.parameters[:, 6] * env.parameters[:, 7]
+    added_mass = env.parameters[:, COLUMN["added_mass"]]
+    np.testing.assert_allclose(env.body_mass[:, trunk], env.nominal_trunk_mass + added_mass)
+    kp = env.robot.kp * env.parameters[:, COLUMN["motor_strength"]] * env.parameters[:, COLUMN["kp_factor"]]
     np.testing.assert_allclose(env.gainprm[:, 0, 0], kp)
-    assert len(set(env.parameters[:, 0])) == 2  # two envs, two frictions
+    assert len(set(env.parameters[:, COLUMN["friction"]])) == 2  # two envs, two frictions
 
 
 def test_a_restitution_above_one_is_refused():

@@ -6,6 +6,7 @@ import pytest
 
 from hacl.envs.config import EnvConfig
 from hacl.envs.model import build_model
+from hacl.envs.randomization import COLUMN
 from hacl.errors import HaclError
 from hacl.robots import JOINTS_PER_LEG, LEGS, ROBOTS, get_robot
 from hacl.robots.build import robot_spec
@@ -112,12 +113,28 @@ def test_every_env_stands_5s_under_zero_action_with_domain_randomisation(name):
 
     n = 64
     env = LocomotionEnv(EnvConfig(robot=name, num_envs=n, stagger_episodes=False, push_interval_s=0.0, seed=1))
-    assert env.parameters[:, 2].max() > 0.8 * 3.0 * ROBOTS[name].total_mass / ROBOTS["go1"].total_mass
+    heaviest = env.parameters[:, COLUMN["added_mass"]].max()
+    assert heaviest > 0.8 * 3.0 * ROBOTS[name].total_mass / ROBOTS["go1"].total_mass
     ended = np.zeros(n, dtype=bool)
     for _ in range(round(5.0 / env.config.control_dt)):
         result = env.step(np.zeros((n, 12)))
         ended |= result.dones & ~result.time_outs
     assert not ended.any(), f"{ended.sum()} of {n} envs ended"
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_robot_survives_its_initial_action_noise(name):
+    """Issue 12: a fresh policy acts with Gaussian noise of the robot's ``init_action_std``; at most 1 env in 5
+    may end within 2 s under it (DR on), or PPO's first lesson is to fall (a Mini Cheetah at std 1.0: 92 %)."""
+    from hacl.envs.locomotion import LocomotionEnv
+
+    n, robot = 128, ROBOTS[name]
+    env = LocomotionEnv(EnvConfig(robot=name, num_envs=n, stagger_episodes=False))
+    rng = np.random.default_rng(0)
+    ended = np.zeros(n, dtype=bool)
+    for _ in range(round(2.0 / env.config.control_dt)):
+        ended |= env.step(rng.normal(0.0, robot.init_action_std, (n, 12))).dones
+    assert ended.mean() <= 0.2, f"{ended.sum()} of {n} envs ended"
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -5,6 +5,7 @@ import pytest
 from hacl.cli import _parse
 from hacl.errors import HaclError
 from hacl.training.config import TrainConfig, apply_preset
+from hacl.training.trainer import rsl_rl_config
 
 
 def test_default_is_the_paper_setup_and_cpu_adds_the_recipe():
@@ -19,3 +20,15 @@ def test_default_is_the_paper_setup_and_cpu_adds_the_recipe():
 def test_a_command_line_field_wins_over_the_preset():
     config = _parse(TrainConfig, ["--env.heading-gain", "0"], apply_preset(TrainConfig(), "cpu"), "hacl train")
     assert config.env.heading_gain == 0.0 and config.env.num_envs == 1024
+
+
+def test_the_initial_action_noise_is_the_robots_unless_the_command_line_sets_it():
+    def init_std(*args):
+        config = _parse(TrainConfig, list(args), apply_preset(TrainConfig(), "cpu"), "hacl train")
+        return rsl_rl_config(config)["actor"]["distribution_cfg"]["init_std"]
+
+    assert init_std() == 1.0 and init_std("--env.robot", "go2") == 1.0
+    assert init_std("--env.robot", "mini_cheetah") == 0.5
+    assert init_std("--env.robot", "mini_cheetah", "--policy.init-std", "0.8") == 0.8
+    with pytest.raises(HaclError, match=r"policy\.init_std must be positive"):
+        init_std("--policy.init-std", "0")

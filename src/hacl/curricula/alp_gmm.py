@@ -140,7 +140,7 @@ class ALPGMM(Curriculum):
         self.since_fit = int(state["since_fit"])
         self.gmm_weights, self.gmm_means, self.gmm_covariances = (t.numpy().copy() for t in state["gmm"])
 
-    def _stats(self) -> dict[str, float]:
+    def _stats(self, p: np.ndarray) -> dict[str, float]:
         return {
             "gmm_components": float(len(self.gmm_weights)),
             "mean_alp": float(self.history[:, 3].mean()) if len(self.history) else 0.0,

@@ -162,7 +162,7 @@ class Curriculum(ABC):
             "episodes": float(self.num_episodes),
             "dropped_events": float(self.num_dropped),
         }
-        return out | self._frontier_stats(p) | self._stats()
+        return out | self._frontier_stats(p) | self._stats(p)
 
     # ----------------------------------------------------------------- hooks on the env (optional)
     def penalty_scale(self, env_step: int) -> float:
@@ -208,7 +208,8 @@ class Curriculum(ABC):
         """Frontier diagnostics beyond the shared ones, from the draw probabilities ``p`` stats() computed."""
         return {}
 
-    def _stats(self) -> dict[str, float]:
+    def _stats(self, p: np.ndarray) -> dict[str, float]:
+        """The sampler's own scalars; ``p`` is the draw distribution stats() already computed."""
         return {}
 
 

@@ -94,7 +94,7 @@ class GridAdaptive(Curriculum):
         self.weights = state["weights"].numpy().copy()
         self._half_width = state["half_width"].numpy().copy()
 
-    def _stats(self) -> dict[str, float]:
+    def _stats(self, p: np.ndarray) -> dict[str, float]:
         return {
             "mean_weight": float(self.weights[self.weights > 0].mean()),
             "weighted_bins": float((self.weights > 0).sum()),

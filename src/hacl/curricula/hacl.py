@@ -292,12 +292,11 @@ class HACL(ExpandingCurriculum):
                 raise HaclError("the curriculum state holds no compare_predictor twin")
             self.twin.load_state_dict(state["twin"])
 
-    def _stats(self) -> dict[str, float]:
+    def _stats(self, p: np.ndarray) -> dict[str, float]:
         """Weights, and whether pi_meta follows the predicted utility (Spearman's rank correlation over the
         active cells of the draw density ``pi / |cell ∩ box|`` and ``u``; 0 while pi_meta is uniform)."""
         active, volume = self.active, self.volume()
         w = self.weights[active] + self.config.eps
-        p = self.probabilities()
         density = p[active] / volume[active]
         u = self.sampler.utility[active]
         rho = scipy_stats.spearmanr(density, u).statistic if np.ptp(density) > 0 and np.ptp(u) > 0 else 0.0

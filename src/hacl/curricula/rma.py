@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from hacl.curricula.base import register
 from hacl.curricula.fixed_schedule import FixedSchedule, FixedScheduleConfig
 from hacl.errors import HaclError
@@ -48,5 +50,5 @@ class RMA(FixedSchedule):
         self._last_penalty_scale = float(cfg.initial_penalty_scale ** (cfg.penalty_exponent**iteration))
         return self._last_penalty_scale
 
-    def _stats(self) -> dict[str, float]:
+    def _stats(self, p: np.ndarray) -> dict[str, float]:
         return {"penalty_scale": getattr(self, "_last_penalty_scale", self.config.initial_penalty_scale)}

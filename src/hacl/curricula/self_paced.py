@@ -135,7 +135,7 @@ class SelfPaced(Curriculum):
         self.sd = state["sd"].numpy().copy()
         self.buffer = state["buffer"].numpy().copy()
 
-    def _stats(self) -> dict[str, float]:
+    def _stats(self, p: np.ndarray) -> dict[str, float]:
         out = {}
         for i, axis in enumerate(("vx", "vy", "wz")):
             out[f"{axis}_mean"] = float(self.mu[i] * self.grid.limits[i])

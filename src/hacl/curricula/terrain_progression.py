@@ -64,5 +64,5 @@ class TerrainProgression(FixedSchedule):
         super()._load_state(state)
         self.moves = state["moves"].numpy().copy()
 
-    def _stats(self) -> dict[str, float]:
+    def _stats(self, p: np.ndarray) -> dict[str, float]:
         return {"terrain_moves_up": float(self.moves[0]), "terrain_moves_down": float(self.moves[1])}

@@ -68,7 +68,7 @@ class Thompson(ExpandingCurriculum):
         self.successes = state["successes"].numpy().copy()
         self.failures = state["failures"].numpy().copy()
 
-    def _stats(self) -> dict[str, float]:
+    def _stats(self, p: np.ndarray) -> dict[str, float]:
         seen = self.successes + self.failures
         return {
             "visited_bins": float((seen > 0).sum()),

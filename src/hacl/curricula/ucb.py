@@ -69,7 +69,7 @@ class UCB(ExpandingCurriculum):
         self.utility_sum = state["utility_sum"].numpy().copy()
         self.counts = state["counts"].numpy().copy()
 
-    def _stats(self) -> dict[str, float]:
+    def _stats(self, p: np.ndarray) -> dict[str, float]:
         return {
             "visited_bins": float((self.counts > 0).sum()),
             "mean_weight": float(self.weights()[self.active].mean()),

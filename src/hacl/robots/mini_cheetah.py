@@ -11,6 +11,11 @@ docs/environment.md); the standing height is the geometric trunk height of that 
 collision capsule radii of the thigh and calf are this project's primitives (the sources use meshes or
 several small capsules).
 
+Its policy starts with half rsl-rl's action noise (``init_action_std`` 0.5): under Gaussian actions of std
+1.0 (a fresh policy's), 92 % of 128 Mini Cheetahs end within 2 s (median 0.79 s, tipped or fell), against
+10 % at std 0.5 and none of the Go1s or Go2s at std 1.0 (DR on; issue #12), so at 1.0 PPO learns that
+ending at once is the best it can do.
+
 Legs as data: the front-right leg is written out, the rear-right one differs by its hip origin only
 (the sources use one hip link front and rear), and the left legs are their mirror images.
 """
@@ -89,6 +94,7 @@ MINI_CHEETAH = RobotSpec(
     kp=40.0,
     kd=0.5,
     action_scale=0.25,
+    init_action_std=0.5,
     total_mass=8.252,
     sources=(
         "mit-biomimetics/Cheetah-Software/common/include/Dynamics/MiniCheetah.h@c54e50bf5d68",

@@ -139,6 +139,9 @@ class RobotSpec:
     """Sum of all link masses, for checking the build."""
     sources: tuple[str, ...]
     """Where the numbers come from (repository, path, commit)."""
+    init_action_std: float = 1.0
+    """The policy's initial action noise (std, in action units) that this robot survives long enough to learn
+    from (rsl-rl's default 1.0; the Mini Cheetah's is lower, see its module)."""
     balance_inertia: bool = False
     """Compile with balanceinertia (needed where a published inertia breaks the triangle inequality)."""
 

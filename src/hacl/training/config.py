@@ -59,7 +59,9 @@ class PolicyConfig:
         "elu", "selu", "relu", "crelu", "lrelu", "tanh", "sigmoid", "softplus", "gelu", "swish", "mish", "identity"
     ] = "elu"
     """Hidden-layer activation (rsl-rl's names)."""
-    init_std: float = 1.0
+    init_std: float | None = None
+    """Initial action std of the Gaussian policy; None: the robot's ``init_action_std`` (1.0 for the Go1 and
+    Go2, rsl-rl's default; 0.5 for the Mini Cheetah)."""
     obs_normalization: bool = True
     encoder_hidden_dims: tuple[int, ...] = (64, 32)
     """The teacher's privileged encoder e(extrinsics) (13 inputs)."""
@@ -130,6 +132,8 @@ class TrainConfig:
         ):
             if min(dims, default=0) < 1:
                 raise HaclError(f"{name} must be positive, got {dims}")
+        if self.policy.init_std is not None and not self.policy.init_std > 0:  # nan too
+            raise HaclError(f"policy.init_std must be positive, got {self.policy.init_std}")
         if self.policy.latent_dim < 1 or self.student.num_mini_batches < 1 or self.student.num_learning_epochs < 1:
             raise HaclError("policy.latent_dim, student.num_mini_batches and student.num_learning_epochs must be >= 1")
         if self.device != "cpu" and not (self.device.startswith("cuda") and torch.cuda.is_available()):
@@ -137,6 +141,10 @@ class TrainConfig:
         batch = self.env.num_envs * self.ppo.num_steps_per_env
         if batch < self.ppo.num_mini_batches:
             raise HaclError(f"{batch} transitions per iteration cannot fill {self.ppo.num_mini_batches} minibatches")
+        rollout = self.ppo.num_steps_per_env
+        steps = getattr(self.curriculum, "steps_per_iteration", rollout)  # RMA counts iterations in env steps
+        if steps != rollout:
+            raise HaclError(f"curriculum.steps-per-iteration ({steps}) must equal ppo.num-steps-per-env ({rollout})")
 
     @property
     def run_dir(self) -> Path:

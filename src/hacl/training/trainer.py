@@ -31,6 +31,7 @@ from torch.utils.tensorboard import SummaryWriter
 from hacl.envs.observations import POLICY_DIM
 from hacl.envs.vec_env import HaclVecEnv
 from hacl.errors import HaclError
+from hacl.robots import get_robot
 from hacl.serialization import plain
 from hacl.training.config import TrainConfig
 from hacl.training.models import Distillation, StudentPolicy, TeacherActor, adaptation_module
@@ -62,6 +63,13 @@ class Progress:
 ProgressFn = Callable[[Progress], None]
 
 
+def initial_action_std(config: TrainConfig) -> float:
+    """The policy's initial action std: the config's, else the robot's."""
+    if config.policy.init_std is not None:
+        return config.policy.init_std
+    return get_robot(config.env.robot).init_action_std
+
+
 def rsl_rl_config(config: TrainConfig) -> dict[str, Any]:
     """The rsl-rl runner/algorithm config dict: teacher actor on `policy` + `extrinsics`, critic on `privileged`."""
     policy = config.policy
@@ -83,7 +91,7 @@ def rsl_rl_config(config: TrainConfig) -> dict[str, Any]:
             "class_name": TeacherActor,
             "encoder_hidden_dims": list(policy.encoder_hidden_dims),
             "latent_dim": policy.latent_dim,
-            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": policy.init_std},
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": initial_action_std(config)},
         },
         "critic": dict(mlp),
         "multi_gpu": None,
