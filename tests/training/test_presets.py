@@ -12,7 +12,7 @@ def test_default_is_the_paper_setup_and_cpu_adds_the_recipe():
     assert apply_preset(TrainConfig(), "default") == TrainConfig()
     cpu = apply_preset(TrainConfig(), "cpu")
     assert cpu.env.num_envs == 1024 and cpu.policy.hidden_dims == (256, 128, 64)
-    assert cpu.env.heading_gain == 0.5 and TrainConfig().env.heading_gain == 0.0
+    assert cpu.env.heading_gain == 1.0 and TrainConfig().env.heading_gain == 0.0
     with pytest.raises(HaclError, match="unknown preset 'gpu'"):
         apply_preset(TrainConfig(), "gpu")
 

@@ -154,8 +154,8 @@ class TrainConfig:
 
 def _cpu_recipe(config: TrainConfig) -> TrainConfig:
     """1024 envs and 256-128-64 MLPs for 2 cores, and the speed recipe measured in docs/training.md ("The cpu
-    preset's recipe"): the heading hold (legged_gym's gain 0.5)."""
-    env = dataclasses.replace(config.env, num_envs=1024, heading_gain=0.5)
+    preset's recipe"): the heading hold at gain 1.0 (legged_gym's 0.5 left 1.2 m of drift at 4 m/s)."""
+    env = dataclasses.replace(config.env, num_envs=1024, heading_gain=1.0)
     policy = dataclasses.replace(config.policy, hidden_dims=(256, 128, 64))
     return dataclasses.replace(config, env=env, policy=policy)
 
