@@ -13,8 +13,8 @@ several small capsules).
 
 Its policy starts with half rsl-rl's action noise (``init_action_std`` 0.5): under Gaussian actions of std
 1.0 (a fresh policy's), 92 % of 128 Mini Cheetahs end within 2 s (median 0.79 s, tipped or fell), against
-10 % at std 0.5 and none of the Go1s or Go2s at std 1.0 (DR on; issue #12), so at 1.0 PPO learns that
-ending at once is the best it can do.
+10 % at std 0.5 and none of the Go1s or Go2s at std 1.0 (DR on; benchmarks/action_noise_survival.py), so
+at 1.0 PPO learns that ending at once is the best it can do.
 
 Legs as data: the front-right leg is written out, the rear-right one differs by its hip origin only
 (the sources use one hip link front and rear), and the left legs are their mirror images.
