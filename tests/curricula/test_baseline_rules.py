@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from hacl.curricula import make_curriculum
+from hacl.curricula.grid import GridConfig
 
 
 def _cell(grid, vx, vy, wz):
@@ -32,6 +33,17 @@ def test_grid_adaptive_bumps_the_bins_within_local_range_and_the_bumps_add_up():
     before = c.weights.copy()
     c.update(np.array([out_vx]), np.array([0.9]), np.array([0.4]))  # r_ang below 0.5: not a success
     np.testing.assert_array_equal(c.weights, before)
+
+
+def test_grid_adaptive_never_weights_cells_behind_a_reverse_limit():
+    c = make_curriculum("grid_adaptive", grid=GridConfig(reverse_vx_limit=1.0))
+    g = c.grid
+    floor_cell = _cell(g, -1.2, 0.1, 0.9)  # vx [-1.4, -0.7]: half inside the floored box [-1, 1]
+    behind = _cell(g, -1.8, 0.1, 0.9)  # vx [-2.1, -1.4]: wholly behind the floor
+    c.update(np.array([floor_cell] * 3), np.full(3, 0.9), np.full(3, 0.9))
+    assert c.weights[behind] == 0.0 and c.weights[_cell(g, -1.2, 0.1, 1.4)] > 0  # the wz neighbour grew
+    assert c.half_width[0] == pytest.approx(1.0)  # a backward success does not open the forward side
+    assert c.half_width[2] == pytest.approx(1.6)
 
 
 def test_fixed_schedule_is_judged_once_per_episode_length_and_widens_vx_only():

@@ -64,6 +64,24 @@ def test_frontier_is_the_outer_active_layer():
     assert set(grid.cell_index[frontier[0]][:, 0]) == {0, 3}
 
 
+def test_a_reverse_limit_floors_the_box_and_its_backward_frontier():
+    # SMALL's x cells are [-2,-1], [-1,0], [0,1], [1,2]; a floor at -0.5 keeps cell [-1,0] half in the box.
+    grid = CommandGrid(GridConfig(**{**SMALL.__dict__, "reverse_vx_limit": 0.5}))
+    a = np.array([1.5, 0.5, 0.5])
+    active = grid.active_mask(a)
+    assert set(grid.cell_index[active][:, 0]) == {1, 2, 3}
+    volume = grid.overlap_volume(a)
+    backward = active & (grid.cell_index[:, 0] == 1)
+    np.testing.assert_allclose(volume[backward], 0.5 * 0.5 * 0.5)  # [-0.5, 0] x [-0.5, 0] x [-0.5, 0]
+    c = grid.sample_in_cells(np.flatnonzero(backward).repeat(1000), a, np.random.default_rng(0))
+    assert c[:, 0].min() >= -0.5 and c[:, 0].mean() == pytest.approx(-0.25, abs=0.02)
+    # Past the floor only the forward edge is a vx frontier: a backward success must not grow the box.
+    assert set(grid.cell_index[grid.frontier_masks(a)[0]][:, 0]) == {3}
+    np.testing.assert_allclose(grid.clip(np.array([[-3.0, 0.0, 3.0]])), [[-0.5, 0.0, 1.0]])
+    with pytest.raises(HaclError, match="reverse_vx_limit must lie in"):
+        GridConfig(reverse_vx_limit=8.0)
+
+
 def _events(grid, bins, r_lin, r_ang):
     n = len(bins)
     return np.asarray(bins), np.full(n, r_lin), np.full(n, r_ang)

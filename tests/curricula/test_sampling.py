@@ -5,6 +5,9 @@ from scipy import stats
 
 from hacl.curricula import make_curriculum
 from hacl.curricula.base import draw_bins
+from hacl.curricula.grid import GridConfig
+
+from .conftest import feed
 
 
 def _chi_square_p(probabilities, bins):
@@ -50,6 +53,15 @@ def test_commands_stay_in_their_cell_and_the_active_box(trained):
     tol = 1e-5
     assert np.all(commands >= grid.cell_low[bins] - tol) and np.all(commands <= grid.cell_high[bins] + tol)
     assert np.all(np.abs(commands) <= trained.half_width + tol)
+
+
+def test_no_sampler_draws_behind_a_reverse_limit(sampler_name):
+    c = make_curriculum(sampler_name, grid=GridConfig(reverse_vx_limit=0.5), seed=3)
+    feed(c, iterations=8, num_envs=300)
+    bins, commands = c.sample(20_000)
+    assert commands[:, 0].min() >= -0.5 - 1e-6
+    behind = c.grid.cell_high[:, 0] <= -0.5
+    assert c.probabilities()[behind].sum() == 0 and not np.isin(bins, np.flatnonzero(behind)).any()
 
 
 def test_sample_accepts_env_ids_of_any_kind():

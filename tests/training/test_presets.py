@@ -1,8 +1,10 @@
 """Presets: the paper's setup by default, the cpu recipe on top, and a command-line field always wins."""
 
+import numpy as np
 import pytest
 
 from hacl.cli import _parse
+from hacl.curricula.grid import CommandGrid, GridConfig
 from hacl.errors import HaclError
 from hacl.training.config import TrainConfig, apply_preset
 from hacl.training.trainer import rsl_rl_config
@@ -13,6 +15,10 @@ def test_default_is_the_paper_setup_and_cpu_adds_the_recipe():
     cpu = apply_preset(TrainConfig(), "cpu")
     assert cpu.env.num_envs == 1024 and cpu.policy.hidden_dims == (256, 128, 64)
     assert cpu.env.heading_gain == 1.0 and TrainConfig().env.heading_gain == 0.0
+    assert (
+        cpu.grid.reverse_vx_limit == 1.0 and cpu.grid.limits == (7.0, 1.0, 2.0) and TrainConfig().grid == GridConfig()
+    )
+    np.testing.assert_allclose(CommandGrid(cpu.grid).cell_width, CommandGrid().cell_width)  # the paper's cells
     with pytest.raises(HaclError, match="unknown preset 'gpu'"):
         apply_preset(TrainConfig(), "gpu")
 

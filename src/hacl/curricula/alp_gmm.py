@@ -84,15 +84,15 @@ class ALPGMM(Curriculum):
         return rf * self._uniform + (1 - rf) * normalise(np.clip(density, 0.0, None), self._uniform)
 
     def _draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        limits = self.grid.limits
-        commands = (self.rng.random((n, 3)) * 2.0 - 1.0) * limits
+        grid = self.grid
+        commands = grid.floor + self.rng.random((n, 3)) * (grid.limits - grid.floor)
         if len(self.gmm_weights):
             from_gmm = np.flatnonzero(self.rng.random(n) >= self.config.random_fraction)
             k = self.rng.choice(len(self.gmm_weights), size=len(from_gmm), p=self._component_probabilities())
             z = self.rng.standard_normal((len(from_gmm), 3))
             chol = np.linalg.cholesky(self.gmm_covariances[:, :3, :3] + 1e-9 * np.eye(3))
             x = self.gmm_means[k, :3] + np.einsum("nij,nj->ni", chol[k], z)
-            commands[from_gmm] = np.clip(x, -1.0, 1.0) * limits
+            commands[from_gmm] = grid.clip(x * grid.limits)
         return self.grid.bin_of(commands), commands.astype(np.float32)
 
     def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:

@@ -4,7 +4,9 @@ The box ``[-Vx, Vx] x [-Vy, Vy] x [-Wz, Wz]`` is normalised to ``[-1, 1]^3`` and
 ``nx x ny x nz`` cells (paper eq. 2, section IV "Discretization": 20 x 10 x 20 = 4000 bins). A bin id
 is the C-order flat index of the cell, ``ix * ny * nz + iy * nz + iz``. The *active box* is a
 symmetric box ``[-a, a]`` inside the limits; only cells that intersect it may be drawn, and a command is
-drawn uniformly in ``cell ∩ active box`` (eq. 9).
+drawn uniformly in ``cell ∩ active box`` (eq. 9). ``reverse_vx_limit`` optionally floors the box's backward
+side (the box becomes ``[max(-a, -R), a]`` in vx, the cells keep their geometry): what a run that is judged on
+forward speed should not spend its samples on.
 """
 
 from __future__ import annotations
@@ -30,6 +32,9 @@ class GridConfig:
     """Half-widths of the initial active box (paper: [-1, 1] for vx and wz; vy is not given, 0.5 chosen)."""
     step: tuple[float, float, float] = (0.5, 0.5, 0.5)
     """Growth (dv, dv, dw) of the active box on a success (paper eq. 10: 0.5)."""
+    reverse_vx_limit: float | None = None
+    """Largest backward speed ever commanded (m/s); None: the paper's symmetric box. Cells wholly behind it
+    are never drawn, and the box's backward side stops growing there."""
 
     def __post_init__(self) -> None:
         for field in ("limits", "bins", "initial", "step"):
@@ -44,6 +49,10 @@ class GridConfig:
                 raise HaclError(f"grid: initial {axis} half-width {a} must lie in (0, limit {v}]")
             if s < 0:
                 raise HaclError(f"grid.step: {axis} step must be >= 0, got {s}")
+        if self.reverse_vx_limit is not None and not 0 < self.reverse_vx_limit <= self.limits[0]:
+            raise HaclError(
+                f"grid.reverse_vx_limit must lie in (0, vx limit {self.limits[0]}], got {self.reverse_vx_limit}"
+            )
 
 
 class CommandGrid:
@@ -62,16 +71,28 @@ class CommandGrid:
         self.cell_low = -self.limits + index * self.cell_width
         self.cell_high = self.cell_low + self.cell_width
         self.centers = 0.5 * (self.cell_low + self.cell_high)
+        self.floor = -self.limits.copy()
+        """The lowest command of each axis: ``-limits``, or ``-reverse_vx_limit`` in vx."""
+        if self.config.reverse_vx_limit is not None:
+            self.floor[0] = -self.config.reverse_vx_limit
+
+    def box_low(self, half_width: np.ndarray) -> np.ndarray:
+        """The active box's lower corner: ``-a``, floored at :attr:`floor`."""
+        return np.maximum(-np.asarray(half_width), self.floor)
+
+    def clip(self, commands: np.ndarray) -> np.ndarray:
+        """Commands clipped into the full box ``[floor, limits]`` (for samplers that draw off the grid)."""
+        return np.clip(commands, self.floor, self.limits)
 
     def active_mask(self, half_width: np.ndarray) -> np.ndarray:
-        """Cells that intersect the open active box ``(-a, a)``: the only ones that may be drawn."""
+        """Cells that intersect the open active box ``(low, a)``: the only ones that may be drawn."""
         a = np.asarray(half_width)
-        return np.all((self.cell_low < a) & (self.cell_high > -a), axis=1)
+        return np.all((self.cell_low < a) & (self.cell_high > self.box_low(a)), axis=1)
 
     def overlap_volume(self, half_width: np.ndarray) -> np.ndarray:
         """Volume of ``cell ∩ active box`` per cell: the weights that make two-stage sampling uniform."""
         a = np.asarray(half_width)
-        extent = np.minimum(self.cell_high, a) - np.maximum(self.cell_low, -a)
+        extent = np.minimum(self.cell_high, a) - np.maximum(self.cell_low, self.box_low(a))
         return np.prod(np.clip(extent, 0.0, None), axis=1)
 
     def frontier_masks(self, half_width: np.ndarray, core: np.ndarray | None = None) -> np.ndarray:
@@ -79,7 +100,8 @@ class CommandGrid:
         (half-widths), only those that also meet ``(-core, core)`` on the two other axes."""
         a = np.asarray(half_width)
         active = self.active_mask(a)
-        on_edge = (self.cell_high >= a) | (self.cell_low <= -a)  # (N, 3)
+        low_side_grows = -a >= self.floor  # a floored side is no frontier once the box passed the floor
+        on_edge = (self.cell_high >= a) | ((self.cell_low <= -a) & low_side_grows)  # (N, 3)
         masks = on_edge & active[:, None]
         if core is not None:
             c = np.asarray(core)
@@ -101,7 +123,7 @@ class CommandGrid:
     def sample_in_cells(self, bin_ids: np.ndarray, half_width: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """A command per bin, uniform in ``cell ∩ active box`` (eq. 9). Shape (n, 3), float32."""
         a = np.asarray(half_width)
-        low = np.maximum(self.cell_low[bin_ids], -a)
+        low = np.maximum(self.cell_low[bin_ids], self.box_low(a))
         high = np.minimum(self.cell_high[bin_ids], a)
         return (low + rng.random(low.shape) * (high - low)).astype(np.float32)
 

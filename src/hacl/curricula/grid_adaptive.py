@@ -60,6 +60,7 @@ class GridAdaptive(Curriculum):
     def __init__(self, grid: CommandGrid, config: GridAdaptiveConfig, seed: int = 0) -> None:
         super().__init__(grid, config, seed)
         self._initial_cells = grid.active_mask(grid.initial)
+        self._reachable = grid.active_mask(grid.limits)  # all cells, unless grid.reverse_vx_limit floors the box
         self.weights = self._initial_cells.astype(np.float64)
         # bin centres are a cell width apart: the neighbours within local_range are whole cells on each axis
         reach = np.floor(np.asarray(config.local_range) / grid.cell_width + 1e-9).astype(int)
@@ -80,11 +81,12 @@ class GridAdaptive(Curriculum):
             return
         successes = np.bincount(bin_ids[success], minlength=self.grid.num_bins).astype(np.float64)
         near = ndimage.convolve(self.grid.as_volume(successes), self._neighbourhood, mode="constant").reshape(-1)
-        bumps = (successes > 0) + np.rint(near)
+        bumps = np.where(self._reachable, (successes > 0) + np.rint(near), 0.0)
         self.weights = np.minimum(self.weights + cfg.bump * bumps, 1.0)
         grown = (self.weights > 0) & ~self._initial_cells
         if grown.any():
-            edge = np.maximum(self.grid.cell_high[grown], -self.grid.cell_low[grown]).max(axis=0)
+            g = self.grid  # a floored backward side (grid.reverse_vx_limit) reaches no further than its floor
+            edge = np.maximum(g.cell_high[grown], -np.maximum(g.cell_low[grown], g.floor)).max(axis=0)
             self._half_width = np.minimum(np.maximum(self._half_width, edge), self.grid.limits)
 
     def _state(self) -> dict[str, Any]:

@@ -78,7 +78,7 @@ class SelfPaced(Curriculum):
         low = self.grid.cell_low / self.grid.limits
         high = self.grid.cell_high / self.grid.limits
         mass = ndtr((high - self.mu) / self.sd) - ndtr((low - self.mu) / self.sd)  # (N, 3)
-        p = np.prod(np.clip(mass, 0.0, None), axis=1)
+        p = np.prod(np.clip(mass, 0.0, None), axis=1) * self.grid.active_mask(self.grid.limits)
         return p / p.sum()
 
     def _draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -88,7 +88,7 @@ class SelfPaced(Curriculum):
             if len(outside) == 0:
                 break
             x[outside] = self.mu + self.sd * self.rng.standard_normal((len(outside), 3))
-        commands = np.clip(x, -1.0, 1.0) * self.grid.limits
+        commands = self.grid.clip(x * self.grid.limits)  # a floored backward side clips too (grid.reverse_vx_limit)
         return self.grid.bin_of(commands), commands.astype(np.float32)
 
     def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
