@@ -268,3 +268,8 @@ def test_only_positive_rewards_clips_the_step_reward_at_zero():
         rewards[clip] = env.step(np.full((2, 12), -5.0)).rewards
     assert rewards[False][0] < 0.0
     assert rewards[True][0] == 0.0 and np.all(rewards[True] >= 0.0)
+    # None (the default) is the robot's choice: on for the Mini Cheetah only; a config value wins.
+    assert not LocomotionEnv(QUIET).only_positive_rewards
+    cheetah = dataclasses.replace(QUIET, robot="mini_cheetah")
+    assert LocomotionEnv(cheetah).only_positive_rewards
+    assert not LocomotionEnv(dataclasses.replace(cheetah, only_positive_rewards=False)).only_positive_rewards

@@ -21,7 +21,8 @@ from hacl.training.policies import load_policies
 from hacl.training.run_folder import load_checkpoint
 from hacl.training.runs import run_training
 
-TINY_EVAL = EvalConfig(vx=(1.0, 2.0), wz=(1.0,), episodes=2, duration_s=1.5, steady_from_s=0.5)
+TINY_EVAL = EvalConfig(vx=(1.0, 2.3), wz=(1.0,), episodes=2, duration_s=1.5, steady_from_s=0.5)
+"""2.3 m/s is not a float32 number: its episodes must still be found (the env holds commands in float32)."""
 
 
 @pytest.fixture(scope="module")
@@ -66,6 +67,7 @@ def test_eval_writes_tables_and_plots_from_the_logged_data(runs, tmp_path):
         assert sum(float(r["probability"]) for r in heat if int(r["iteration"]) == iteration) == pytest.approx(1.0)
     summary = json.loads((tmp_path / "eval.json").read_text())
     assert len(summary["runs"]) == 2 and summary["rows"][0]["success_n"] == 2
+    assert [row["episodes"] for row in results[0]["results"]["flat"]["nominal"]] == [2, 2, 2]
     assert saved["heading_gain"] == 0.0 and "heading hold gain 0 (0: none)" in markdown
 
 

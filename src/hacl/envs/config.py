@@ -80,9 +80,10 @@ class EnvConfig:
     """Tilt (rad) beyond which an episode ends (tip-over)."""
     contact_force_threshold: float = 1.0
     """Trunk or thigh touch force (N) that ends an episode."""
-    only_positive_rewards: bool = False
+    only_positive_rewards: bool | None = None
     """Clip each step's summed reward at 0 (legged_gym's only_positive_rewards): when the penalties outweigh
-    what a young policy earns, ending the episode at once is otherwise the best it can do."""
+    what a young policy earns, ending the episode at once is otherwise the best it can do. None: the robot's
+    ``RobotSpec.only_positive_rewards`` (on for the Mini Cheetah only)."""
     heading_gain: float = 0.0
     """Heading hold (hacl.envs.heading): rad/s of turn-rate correction per rad of heading error (legged_gym:
     0.5); 0: the policy sees the curriculum's turn rate as it is (the paper)."""

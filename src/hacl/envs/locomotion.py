@@ -77,6 +77,8 @@ class LocomotionEnv:
 
         model = self.model
         self.default_pose = np.asarray(self.robot.default_pose)
+        clip = config.only_positive_rewards
+        self.only_positive_rewards = self.robot.only_positive_rewards if clip is None else clip
         ranges = np.asarray(self.robot.joint_ranges)
         self.joint_lower, self.joint_upper = ranges[:, 0], ranges[:, 1]
         self.torque_limits = np.asarray(self.robot.torque_limits)
@@ -215,7 +217,7 @@ class LocomotionEnv:
         penalty = 1.0 if self.curriculum is None else self.curriculum.penalty_scale(self.step_count)
         weighted = terms.weighted_rewards(values, cfg.rewards, self.dt, penalty)
         rewards = np.sum(list(weighted.values()), axis=0)
-        if cfg.only_positive_rewards:
+        if self.only_positive_rewards:
             rewards = np.maximum(rewards, 0.0)
         rewards[bad_action | blown_up] = 0.0
         self.last_joint_vel = data.state.joint_vel.copy()

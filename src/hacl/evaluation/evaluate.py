@@ -230,7 +230,10 @@ def summarize(per_episode: dict[str, np.ndarray], commands: np.ndarray) -> list[
     """One row per command: mean and 95 % CI of each metric over its episodes (success: Wilson interval)."""
     rows = []
     for vx, _, wz in commands:
-        pick = (per_episode["vx_command"] == vx) & (per_episode["wz_command"] == wz)
+        # the env holds commands in float32: 4.6 m/s is not 4.6 there, so match to float32 precision
+        pick = np.isclose(per_episode["vx_command"], vx, atol=1e-5) & np.isclose(
+            per_episode["wz_command"], wz, atol=1e-5
+        )
         row: dict[str, float] = {"vx_command": float(vx), "wz_command": float(wz), "episodes": int(pick.sum())}
         for name in METRICS:
             values = per_episode[name][pick]

@@ -14,7 +14,9 @@ several small capsules).
 Its policy starts with half rsl-rl's action noise (``init_action_std`` 0.5): under Gaussian actions of std
 1.0 (a fresh policy's), 92 % of 128 Mini Cheetahs end within 2 s (median 0.79 s, tipped or fell), against
 10 % at std 0.5 and none of the Go1s or Go2s at std 1.0 (DR on; benchmarks/action_noise_survival.py), so
-at 1.0 PPO learns that ending at once is the best it can do.
+at 1.0 PPO learns that ending at once is the best it can do. Its step reward is clipped at 0
+(``only_positive_rewards``, legged_gym's default): at iteration 5 its penalties (dof_acc, ang_vel_xy: a light
+robot) were 3x its tracking rewards, and without the clip a 10-minute run stood still (docs/results.md).
 
 Legs as data: the front-right leg is written out, the rear-right one differs by its hip origin only
 (the sources use one hip link front and rear), and the left legs are their mirror images.
@@ -95,6 +97,7 @@ MINI_CHEETAH = RobotSpec(
     kd=0.5,
     action_scale=0.25,
     init_action_std=0.5,
+    only_positive_rewards=True,
     total_mass=8.252,
     sources=(
         "mit-biomimetics/Cheetah-Software/common/include/Dynamics/MiniCheetah.h@c54e50bf5d68",

@@ -142,6 +142,9 @@ class RobotSpec:
     init_action_std: float = 1.0
     """The policy's initial action noise (std, in action units) that this robot survives long enough to learn
     from (rsl-rl's default 1.0; the Mini Cheetah's is lower, see its module)."""
+    only_positive_rewards: bool = False
+    """Clip each step's summed reward at 0 by default (``EnvConfig.only_positive_rewards``): for a robot whose
+    penalties outweigh what a young policy earns (the Mini Cheetah's, see its module)."""
     balance_inertia: bool = False
     """Compile with balanceinertia (needed where a published inertia breaks the triangle inequality)."""
 
