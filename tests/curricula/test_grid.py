@@ -82,6 +82,18 @@ def test_a_reverse_limit_floors_the_box_and_its_backward_frontier():
         GridConfig(reverse_vx_limit=8.0)
 
 
+@pytest.mark.parametrize("reverse_vx_limit", [None, 1.0])
+def test_every_box_the_expansion_reaches_has_a_forward_vx_frontier(reverse_vx_limit):
+    """1.0 + 0.5 k and the cell edges -7 + 0.7 i meet at 3.5 and 7.0 only up to rounding: an exact edge test left
+    the box at 3.5 m/s without a forward frontier (and, with the backward side floored, without any)."""
+    grid = CommandGrid(GridConfig(reverse_vx_limit=reverse_vx_limit))
+    for vx in np.arange(1.0, 7.0 + 1e-9, 0.5):
+        a = np.array([1.0 + 0.5 * round((vx - 1.0) / 0.5), 0.5, 1.0])
+        forward = grid.frontier_masks(a)[0] & (grid.cell_high[:, 0] > 0)
+        assert forward.sum() == 36, vx  # the outermost forward vx cells: 6 vy x 6 wz cells meet the box
+        assert np.all(grid.active_mask(a)[forward])
+
+
 def _events(grid, bins, r_lin, r_ang):
     n = len(bins)
     return np.asarray(bins), np.full(n, r_lin), np.full(n, r_ang)

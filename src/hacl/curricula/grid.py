@@ -18,6 +18,9 @@ import numpy as np
 from hacl.errors import HaclError
 
 AXES = ("vx", "vy", "wz")
+EDGE_TOLERANCE = 1e-9
+"""How close (in command units) a cell edge must be to the box's edge to count as on it: 1.0 + 0.5 * 5 and
+-7 + 15 * 0.7 are both 3.5 only up to rounding, and an exact test once lost the vx frontier at 3.5 m/s."""
 
 
 @dataclass(frozen=True)
@@ -69,7 +72,7 @@ class CommandGrid:
         index = np.indices(self.shape).reshape(3, -1).T  # (N, 3), C order
         self.cell_index = index
         self.cell_low = -self.limits + index * self.cell_width
-        self.cell_high = self.cell_low + self.cell_width
+        self.cell_high = -self.limits + (index + 1) * self.cell_width  # a cell's high edge is its neighbour's low
         self.centers = 0.5 * (self.cell_low + self.cell_high)
         self.floor = -self.limits.copy()
         """The lowest command of each axis: ``-limits``, or ``-reverse_vx_limit`` in vx."""
@@ -87,7 +90,8 @@ class CommandGrid:
     def active_mask(self, half_width: np.ndarray) -> np.ndarray:
         """Cells that intersect the open active box ``(low, a)``: the only ones that may be drawn."""
         a = np.asarray(half_width)
-        return np.all((self.cell_low < a) & (self.cell_high > self.box_low(a)), axis=1)
+        tol = EDGE_TOLERANCE
+        return np.all((self.cell_low < a - tol) & (self.cell_high > self.box_low(a) + tol), axis=1)
 
     def overlap_volume(self, half_width: np.ndarray) -> np.ndarray:
         """Volume of ``cell ∩ active box`` per cell: the weights that make two-stage sampling uniform."""
@@ -101,11 +105,12 @@ class CommandGrid:
         a = np.asarray(half_width)
         active = self.active_mask(a)
         low_side_grows = -a >= self.floor  # a floored side is no frontier once the box passed the floor
-        on_edge = (self.cell_high >= a) | ((self.cell_low <= -a) & low_side_grows)  # (N, 3)
+        tol = EDGE_TOLERANCE
+        on_edge = (self.cell_high >= a - tol) | ((self.cell_low <= -a + tol) & low_side_grows)  # (N, 3)
         masks = on_edge & active[:, None]
         if core is not None:
             c = np.asarray(core)
-            in_core = (self.cell_low < c) & (self.cell_high > -c)  # (N, 3)
+            in_core = (self.cell_low < c - tol) & (self.cell_high > -c + tol)  # (N, 3)
             for axis in range(3):
                 others = [b for b in range(3) if b != axis]
                 masks[:, axis] &= in_core[:, others].all(axis=1)
