@@ -87,10 +87,10 @@ def test_every_box_the_expansion_reaches_has_a_forward_vx_frontier(reverse_vx_li
     """1.0 + 0.5 k and the cell edges -7 + 0.7 i meet at 3.5 and 7.0 only up to rounding: an exact edge test left
     the box at 3.5 m/s without a forward frontier (and, with the backward side floored, without any)."""
     grid = CommandGrid(GridConfig(reverse_vx_limit=reverse_vx_limit))
-    for vx in np.arange(1.0, 7.0 + 1e-9, 0.5):
-        a = np.array([1.0 + 0.5 * round((vx - 1.0) / 0.5), 0.5, 1.0])
+    for growths in range(13):  # vx 1.0, 1.5, ..., 7.0
+        a = np.array([1.0 + 0.5 * growths, 0.5, 1.0])
         forward = grid.frontier_masks(a)[0] & (grid.cell_high[:, 0] > 0)
-        assert forward.sum() == 36, vx  # the outermost forward vx cells: 6 vy x 6 wz cells meet the box
+        assert forward.sum() == 36, a[0]  # the outermost forward vx cells: 6 vy x 6 wz cells meet the box
         assert np.all(grid.active_mask(a)[forward])
 
 

@@ -78,6 +78,8 @@ class CommandGrid:
         """The lowest command of each axis: ``-limits``, or ``-reverse_vx_limit`` in vx."""
         if self.config.reverse_vx_limit is not None:
             self.floor[0] = -self.config.reverse_vx_limit
+        self.reachable = self.active_mask(self.limits)
+        """Cells the full box meets: every cell, unless ``reverse_vx_limit`` floors the box."""
 
     def box_low(self, half_width: np.ndarray) -> np.ndarray:
         """The active box's lower corner: ``-a``, floored at :attr:`floor`."""

@@ -60,7 +60,6 @@ class GridAdaptive(Curriculum):
     def __init__(self, grid: CommandGrid, config: GridAdaptiveConfig, seed: int = 0) -> None:
         super().__init__(grid, config, seed)
         self._initial_cells = grid.active_mask(grid.initial)
-        self._reachable = grid.active_mask(grid.limits)  # all cells, unless grid.reverse_vx_limit floors the box
         self.weights = self._initial_cells.astype(np.float64)
         # bin centres are a cell width apart: the neighbours within local_range are whole cells on each axis
         reach = np.floor(np.asarray(config.local_range) / grid.cell_width + 1e-9).astype(int)
@@ -81,7 +80,7 @@ class GridAdaptive(Curriculum):
             return
         successes = np.bincount(bin_ids[success], minlength=self.grid.num_bins).astype(np.float64)
         near = ndimage.convolve(self.grid.as_volume(successes), self._neighbourhood, mode="constant").reshape(-1)
-        bumps = np.where(self._reachable, (successes > 0) + np.rint(near), 0.0)
+        bumps = np.where(self.grid.reachable, (successes > 0) + np.rint(near), 0.0)
         self.weights = np.minimum(self.weights + cfg.bump * bumps, 1.0)
         grown = (self.weights > 0) & ~self._initial_cells
         if grown.any():

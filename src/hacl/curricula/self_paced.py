@@ -78,7 +78,7 @@ class SelfPaced(Curriculum):
         low = self.grid.cell_low / self.grid.limits
         high = self.grid.cell_high / self.grid.limits
         mass = ndtr((high - self.mu) / self.sd) - ndtr((low - self.mu) / self.sd)  # (N, 3)
-        p = np.prod(np.clip(mass, 0.0, None), axis=1) * self.grid.active_mask(self.grid.limits)
+        p = np.prod(np.clip(mass, 0.0, None), axis=1) * self.grid.reachable
         return p / p.sum()
 
     def _draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
