@@ -123,6 +123,22 @@ def test_expansion_by_hand():
     assert exp.half_width[0] == pytest.approx(2.0)
 
 
+@pytest.mark.parametrize("rule", ["mean", "share"])
+def test_a_few_falls_veto_a_mean_window_but_not_a_share_window(rule):
+    """8 of 10 frontier episodes track at 0.9, 2 fall (~0): mean 0.72 fails, a 0.8 success share passes."""
+    grid = CommandGrid(SMALL)
+    config = ExpansionConfig(min_episodes=10, success_rule=rule, success_share=0.5)
+    exp = RangeExpansion(grid, config)
+    bins, lin, ang = _events(grid, [np.flatnonzero(grid.frontier_masks(grid.initial)[0])[0]] * 10, 0.9, 0.6)
+    lin[:2] = 0.0
+    assert exp.observe(bins, lin, ang) == (rule == "share")
+    np.testing.assert_allclose(exp.last_window[0], [0.72, 0.6, 0.8])
+    # Under 'share', a window where most episodes miss fails although its mean would pass on r_lin alone.
+    exp = RangeExpansion(grid, config)
+    lin = np.r_[np.full(4, 1.0), np.full(6, 0.79)]  # mean 0.874 > 0.8, success share 0.4 < 0.5
+    assert exp.observe(bins, lin, ang) == (rule == "mean")
+
+
 @pytest.mark.parametrize("judged_on", ["core", "edge"])
 def test_vx_is_judged_away_from_the_corners_of_the_other_axes(judged_on):
     """At box 1.5 / 1.0 / 2.5 the default judges vx on edge cells within the initial vy/wz box: corners
@@ -168,6 +184,10 @@ def test_impossible_grids_raise_one_clear_error(kwargs, message):
         GridConfig(**kwargs)
 
 
-def test_expansion_needs_a_positive_window():
+def test_expansion_needs_a_positive_window_and_a_known_rule():
     with pytest.raises(HaclError, match="min_episodes"):
         ExpansionConfig(min_episodes=0)
+    with pytest.raises(HaclError, match="success_rule"):
+        ExpansionConfig(success_rule="median")
+    with pytest.raises(HaclError, match="success_share"):
+        ExpansionConfig(success_share=0.0)

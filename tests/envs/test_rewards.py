@@ -13,6 +13,14 @@ def test_tracking_rewards_by_hand():
     np.testing.assert_allclose(r.tracking_ang_vel(np.array([1.0, -2.0]), np.array([0.5, -2.0]), 0.25), [np.exp(-1), 1])
 
 
+def test_tracking_progress_is_linear_in_the_commanded_direction_and_capped():
+    cmd = np.array([[6.0, 0.0], [6.0, 0.0], [6.0, 0.0], [6.0, 0.0], [0.0, 2.0], [0.05, 0.0]])
+    vel = np.array([[5.0, 1.0], [0.0, 0.0], [7.0, 0.0], [-1.0, 0.0], [3.0, 1.0], [0.05, 0.0]])
+    np.testing.assert_allclose(r.tracking_progress(cmd, vel), [5 / 6, 0, 1, 0, 0.5, 0])
+    # where the kernel pays ~0, running 5 m/s at a 6 m/s command still pays far more than standing
+    assert r.tracking_lin_vel(cmd[:2], vel[:2], 0.25)[0] < 0.02
+
+
 def test_penalties_vanish_when_still_and_level_and_grow():
     zero3 = np.zeros((1, 3))
     assert r.lin_vel_z(zero3)[0] == 0 and r.ang_vel_xy(zero3)[0] == 0

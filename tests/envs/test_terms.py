@@ -26,8 +26,10 @@ def test_every_reward_term_has_a_scale_and_every_scale_a_term():
 def test_the_step_reward_is_the_sum_of_the_logged_terms_and_a_zero_scale_drops_a_term():
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (3, 12))
-    no_torques = dataclasses.replace(QUIET, rewards=dataclasses.replace(RewardScales(), torques=0.0))
-    full, reduced = (LocomotionEnv(config).step(actions) for config in (QUIET, no_torques))
+    every_term = dataclasses.replace(RewardScales(), tracking_progress=1.0)  # the one term off by default
+    full_config = dataclasses.replace(QUIET, rewards=every_term)
+    no_torques = dataclasses.replace(QUIET, rewards=dataclasses.replace(every_term, torques=0.0))
+    full, reduced = (LocomotionEnv(config).step(actions) for config in (full_config, no_torques))
     logged = {k: v for k, v in full.log.items() if k.startswith("reward/")}
     assert len(logged) == len(terms.REWARD_TERMS)
     assert full.rewards.mean() == pytest.approx(sum(logged.values()))

@@ -6,9 +6,12 @@ produce. So each axis is judged on its own frontier: the active cells that hold 
 axis, by default only where the two other axes stay inside the initial box (``judged_on="core"``: a
 faster vx is judged at modest sideways and turn commands, not at the box's corners, where a Go1 at
 vx 1.5, vy 1, wz 2.5 never tracks 0.8 and the box stalled for 270 iterations with ``"edge"``). Events that
-land in them are accumulated; once ``min_episodes`` of them have arrived the axis grows if their mean
-``r_lin`` and mean ``r_ang`` both beat the thresholds (Margolis et al.: 0.8 and 0.5), and the window
-starts again either way.
+land in them are accumulated; once ``min_episodes`` of them have arrived the axis grows if the window
+succeeds, and the window starts again either way. What succeeds is ``success_rule``: ``"mean"``, the
+window's mean ``r_lin`` and mean ``r_ang`` both beat the thresholds (Margolis et al.: 0.8 and 0.5), or
+``"share"``, at least ``success_share`` of its episodes beat both, each on its own (grid_adaptive's
+per-episode success, voted over the window), so that a few falls, which score ~0, do not veto a frontier
+the policy otherwise tracks.
 """
 
 from __future__ import annotations
@@ -37,12 +40,21 @@ class ExpansionConfig:
     judged_on: Literal["core", "edge"] = "core"
     """An axis's frontier: its edge cells within the initial box on the other axes ('core'), or all of them
     ('edge', corners included)."""
+    success_rule: Literal["mean", "share"] = "mean"
+    """When a window succeeds: its mean r_lin and r_ang beat the thresholds ('mean'), or at least
+    ``success_share`` of its episodes beat both ('share')."""
+    success_share: float = 0.5
+    """'share' rule: the fraction of a window's episodes that must each beat both thresholds."""
 
     def __post_init__(self) -> None:
         if self.min_episodes < 1:
             raise HaclError(f"expansion.min_episodes must be >= 1, got {self.min_episodes}")
         if self.judged_on not in ("core", "edge"):
             raise HaclError(f"expansion.judged_on must be 'core' or 'edge', got {self.judged_on!r}")
+        if self.success_rule not in ("mean", "share"):
+            raise HaclError(f"expansion.success_rule must be 'mean' or 'share', got {self.success_rule!r}")
+        if not 0 < self.success_share <= 1:
+            raise HaclError(f"expansion.success_share must lie in (0, 1], got {self.success_share}")
 
 
 class RangeExpansion:
@@ -52,8 +64,10 @@ class RangeExpansion:
         self.grid = grid
         self.config = config
         self.half_width = grid.initial.copy()
-        self._sums = np.zeros((3, 2))  # per axis: summed r_lin, r_ang of frontier episodes
+        self._sums = np.zeros((3, 3))  # per axis: summed r_lin, r_ang and successes of frontier episodes
         self._counts = np.zeros(3, dtype=np.int64)
+        self.last_window = np.full((3, 3), np.nan)
+        """Per axis, the last decided window's mean r_lin, mean r_ang and success share (for the log)."""
         self._set_frontier()
 
     def observe(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> bool:
@@ -64,11 +78,17 @@ class RangeExpansion:
             if self.half_width[axis] >= self.grid.limits[axis]:
                 continue
             on_frontier = self.axis_frontiers[axis][bin_ids]
-            self._sums[axis] += (r_lin[on_frontier].sum(), r_ang[on_frontier].sum())
-            self._counts[axis] += int(on_frontier.sum())
+            lin, ang = r_lin[on_frontier], r_ang[on_frontier]
+            successes = np.sum((lin > cfg.r_lin_threshold) & (ang > cfg.r_ang_threshold))
+            self._sums[axis] += (lin.sum(), ang.sum(), successes)
+            self._counts[axis] += len(lin)
             if self._counts[axis] >= cfg.min_episodes:
-                mean_lin, mean_ang = self._sums[axis] / self._counts[axis]
-                if mean_lin > cfg.r_lin_threshold and mean_ang > cfg.r_ang_threshold:
+                self.last_window[axis] = mean_lin, mean_ang, share = self._sums[axis] / self._counts[axis]
+                if cfg.success_rule == "share":
+                    succeeded = share >= cfg.success_share
+                else:
+                    succeeded = mean_lin > cfg.r_lin_threshold and mean_ang > cfg.r_ang_threshold
+                if succeeded:
                     self.half_width[axis] = min(self.half_width[axis] + self.grid.step[axis], self.grid.limits[axis])
                     grew = True
                 self._sums[axis] = 0.0
@@ -92,12 +112,16 @@ class RangeExpansion:
             "half_width": torch.from_numpy(self.half_width.copy()),
             "sums": torch.from_numpy(self._sums.copy()),
             "counts": torch.from_numpy(self._counts.copy()),
+            "last_window": torch.from_numpy(self.last_window.copy()),
         }
 
     def load_state_dict(self, state: dict) -> None:
         self.half_width = state["half_width"].numpy().astype(np.float64).copy()
         self._sums = state["sums"].numpy().astype(np.float64).copy()
         self._counts = state["counts"].numpy().astype(np.int64).copy()
+        # a log-only value that checkpoints before 2026-12-16 lack: unknown until the next decision
+        last_window = state.get("last_window", torch.full((3, 3), float("nan")))
+        self.last_window = last_window.numpy().astype(np.float64).copy()
         self._set_frontier()
 
 
@@ -122,12 +146,17 @@ class ExpandingCurriculum(Curriculum):
         return self.expansion.open_frontier
 
     def _frontier_stats(self, p: np.ndarray) -> dict[str, float]:
-        """Per axis, the share of draws its frontier gets (0 once it stopped growing)."""
+        """Per axis, the share of draws its frontier gets (0 once it stopped growing) and what its last
+        decided window measured (from the first decision on)."""
         growing = self.half_width < self.grid.limits
-        return {
-            f"frontier_draw_share_{axis}": float(p[cells].sum()) if open_ else 0.0
-            for axis, cells, open_ in zip(AXES, self.expansion.axis_frontiers, growing, strict=True)
-        }
+        out = {}
+        for axis, cells, open_, window in zip(
+            AXES, self.expansion.axis_frontiers, growing, self.expansion.last_window, strict=True
+        ):
+            out[f"frontier_draw_share_{axis}"] = float(p[cells].sum()) if open_ else 0.0
+            if np.isfinite(window[0]):
+                out[f"window_r_lin_{axis}"], out[f"window_success_share_{axis}"] = float(window[0]), float(window[2])
+        return out
 
     def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         raise NotImplementedError

@@ -27,6 +27,9 @@ class RewardScales:
     collision: float = -1.0
     dof_pos_limits: float = -10.0
     feet_air_time: float = 1.0
+    tracking_progress: float = 0.0
+    """Not in the paper (0): pays the share of the commanded speed reached along its direction, so that a
+    policy short of a fast command by more than the kernel's width still gains by running (cpu preset)."""
     tracking_sigma: float = 0.25
     """sigma of the tracking kernels exp(-error^2 / sigma) (SPEC: 0.25)."""
     air_time_target: float = 0.5
@@ -43,6 +46,19 @@ def tracking_lin_vel(command_xy: np.ndarray, base_lin_vel_xy: np.ndarray, sigma:
 def tracking_ang_vel(command_wz: np.ndarray, base_ang_vel_z: np.ndarray, sigma: float) -> np.ndarray:
     """``exp(-(w_cmd - w_z)^2 / sigma)``: the ``r_ang`` of the curriculum."""
     return np.exp(-((command_wz - base_ang_vel_z) ** 2) / sigma)
+
+
+MOVING_COMMAND = 0.1
+"""Planar command speed (m/s) below which a command counts as standing (legged_gym's air-time threshold)."""
+
+
+def tracking_progress(command_xy: np.ndarray, base_lin_vel_xy: np.ndarray) -> np.ndarray:
+    """``clip(v . c / |c|^2, 0, 1)``: the share of the commanded planar speed reached along the command's
+    direction; linear, so it keeps paying where ``exp(-err^2 / sigma)`` is flat at ~0; 0 for standing commands."""
+    speed_sq = np.sum(command_xy**2, axis=1)
+    moving = speed_sq > MOVING_COMMAND**2
+    share = np.sum(command_xy * base_lin_vel_xy, axis=1) / np.where(moving, speed_sq, 1.0)
+    return np.where(moving, np.clip(share, 0.0, 1.0), 0.0)
 
 
 def lin_vel_z(base_lin_vel: np.ndarray) -> np.ndarray:
@@ -88,7 +104,7 @@ def dof_pos_limits(joint_pos: np.ndarray, lower: np.ndarray, upper: np.ndarray, 
 def feet_air_time(first_contact: np.ndarray, air_time: np.ndarray, command_xy: np.ndarray, target: float) -> np.ndarray:
     """legged_gym's air-time term: at touch-down, reward ``air_time - target``; nothing when standing still."""
     reward = np.sum((air_time - target) * first_contact, axis=1)
-    return reward * (np.linalg.norm(command_xy, axis=1) > 0.1)
+    return reward * (np.linalg.norm(command_xy, axis=1) > MOVING_COMMAND)
 
 
 def base_height(height: np.ndarray, target: float) -> np.ndarray:

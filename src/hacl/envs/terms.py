@@ -66,6 +66,7 @@ REWARD_TERMS = (
     RewardTerm(
         "tracking_ang_vel", lambda d, s: r.tracking_ang_vel(d.commands[:, 2], d.state.ang_vel[:, 2], s.tracking_sigma)
     ),
+    RewardTerm("tracking_progress", lambda d, s: r.tracking_progress(d.commands[:, :2], d.state.lin_vel[:, :2])),
     RewardTerm("lin_vel_z", lambda d, s: r.lin_vel_z(d.state.lin_vel)),
     RewardTerm("ang_vel_xy", lambda d, s: r.ang_vel_xy(d.state.ang_vel)),
     RewardTerm("orientation", lambda d, s: r.orientation(d.state.gravity)),
