@@ -83,7 +83,9 @@ class RangeExpansion:
             self._sums[axis] += (lin.sum(), ang.sum(), successes)
             self._counts[axis] += len(lin)
             if self._counts[axis] >= cfg.min_episodes:
-                self.last_window[axis] = mean_lin, mean_ang, share = self._sums[axis] / self._counts[axis]
+                window = self._sums[axis] / self._counts[axis]
+                self.last_window[axis] = window
+                mean_lin, mean_ang, share = window
                 if cfg.success_rule == "share":
                     succeeded = share >= cfg.success_share
                 else:
