@@ -29,7 +29,7 @@ class RewardScales:
     feet_air_time: float = 1.0
     tracking_progress: float = 0.0
     """Not in the paper (0): pays the share of the commanded speed reached along its direction, so that a
-    policy short of a fast command by more than the kernel's width still gains by running (cpu preset)."""
+    policy short of a fast command by more than the kernel's width still gains by running (docs/training.md)."""
     tracking_sigma: float = 0.25
     """sigma of the tracking kernels exp(-error^2 / sigma) (SPEC: 0.25)."""
     air_time_target: float = 0.5

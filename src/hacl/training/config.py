@@ -156,11 +156,10 @@ def _cpu_recipe(config: TrainConfig) -> TrainConfig:
     """1024 envs and 256-128-64 MLPs for 2 cores, and the speed recipe measured in docs/training.md ("The cpu
     preset's recipe"): the heading hold at gain 1.0 (legged_gym's 0.5 left 1.2 m of drift at 4 m/s), and a
     command box for forward speed: backward at most 1 m/s and turns at most 2 rad/s (the paper's box spent
-    47 % of the draws backward and 38 % beyond 2 rad/s, 1 % on the fastest forward cells), same cell sizes;
-    and a progress term, so that a command beyond reach still pays for running (without it the policy learnt to
-    stand at 6-7 m/s)."""
-    rewards = dataclasses.replace(config.env.rewards, tracking_progress=1.0)
-    env = dataclasses.replace(config.env, num_envs=1024, heading_gain=1.0, rewards=rewards)
+    47 % of the draws backward and 38 % beyond 2 rad/s, 1 % on the fastest forward cells), same cell sizes.
+    Not in it: the progress term (``--env.rewards.tracking-progress 1.0``), which makes a Go1 fast but cost the
+    Go2 and the Mini Cheetah their 10-minute 1 m/s bar (docs/training.md)."""
+    env = dataclasses.replace(config.env, num_envs=1024, heading_gain=1.0)
     policy = dataclasses.replace(config.policy, hidden_dims=(256, 128, 64))
     grid = dataclasses.replace(config.grid, limits=(7.0, 1.0, 2.0), bins=(20, 10, 10), reverse_vx_limit=1.0)
     return dataclasses.replace(config, env=env, policy=policy, grid=grid)
