@@ -49,14 +49,19 @@ def tracking_ang_vel(command_wz: np.ndarray, base_ang_vel_z: np.ndarray, sigma: 
 
 
 MOVING_COMMAND = 0.1
-"""Planar command speed (m/s) below which a command counts as standing (legged_gym's air-time threshold)."""
+"""Planar command speed (m/s) up to which a command counts as standing (legged_gym's air-time threshold)."""
+
+
+def is_moving(command_xy: np.ndarray) -> np.ndarray:
+    """Per env, whether the planar command asks to move (faster than :data:`MOVING_COMMAND`)."""
+    return np.linalg.norm(command_xy, axis=1) > MOVING_COMMAND
 
 
 def tracking_progress(command_xy: np.ndarray, base_lin_vel_xy: np.ndarray) -> np.ndarray:
     """``clip(v . c / |c|^2, 0, 1)``: the share of the commanded planar speed reached along the command's
     direction; linear, so it keeps paying where ``exp(-err^2 / sigma)`` is flat at ~0; 0 for standing commands."""
     speed_sq = np.sum(command_xy**2, axis=1)
-    moving = speed_sq > MOVING_COMMAND**2
+    moving = is_moving(command_xy)
     share = np.sum(command_xy * base_lin_vel_xy, axis=1) / np.where(moving, speed_sq, 1.0)
     return np.where(moving, np.clip(share, 0.0, 1.0), 0.0)
 
@@ -104,7 +109,7 @@ def dof_pos_limits(joint_pos: np.ndarray, lower: np.ndarray, upper: np.ndarray, 
 def feet_air_time(first_contact: np.ndarray, air_time: np.ndarray, command_xy: np.ndarray, target: float) -> np.ndarray:
     """legged_gym's air-time term: at touch-down, reward ``air_time - target``; nothing when standing still."""
     reward = np.sum((air_time - target) * first_contact, axis=1)
-    return reward * (np.linalg.norm(command_xy, axis=1) > MOVING_COMMAND)
+    return reward * is_moving(command_xy)
 
 
 def base_height(height: np.ndarray, target: float) -> np.ndarray:
