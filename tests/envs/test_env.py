@@ -10,11 +10,12 @@ from hacl.curricula import make_curriculum
 from hacl.curricula.fixed_command import FixedCommand, FixedCommandConfig
 from hacl.curricula.grid import CommandGrid
 from hacl.curricula.uniform import Uniform
-from hacl.envs.config import EnvConfig
+from hacl.envs.config import EnvConfig, with_robot_defaults
 from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.observations import POLICY_NAMES
 from hacl.envs.randomization import COLUMN, GO1_MASS, PRIVILEGED_PARAMETERS, RandomizationConfig, sample_parameters
 from hacl.envs.terrains import TERRAINS, TerrainConfig
+from hacl.robots import get_robot
 
 QUIET = EnvConfig(num_envs=2, randomization=RandomizationConfig(enabled=False), stagger_episodes=False)
 
@@ -268,8 +269,21 @@ def test_only_positive_rewards_clips_the_step_reward_at_zero():
         rewards[clip] = env.step(np.full((2, 12), -5.0)).rewards
     assert rewards[False][0] < 0.0
     assert rewards[True][0] == 0.0 and np.all(rewards[True] >= 0.0)
-    # None (the default) is the robot's choice: on for the Mini Cheetah only; a config value wins.
-    assert not LocomotionEnv(QUIET).only_positive_rewards
-    cheetah = dataclasses.replace(QUIET, robot="mini_cheetah")
-    assert LocomotionEnv(cheetah).only_positive_rewards
-    assert not LocomotionEnv(dataclasses.replace(cheetah, only_positive_rewards=False)).only_positive_rewards
+    # None (the default) is the robot's choice, resolved when the env is built: on for the Mini Cheetah only.
+    assert LocomotionEnv(dataclasses.replace(QUIET, robot="mini_cheetah")).config.only_positive_rewards is True
+
+
+def test_fields_left_to_the_robot_take_its_values_and_a_config_value_wins():
+    go1, cheetah = get_robot("go1"), get_robot("mini_cheetah")
+    left = dataclasses.replace(QUIET, rewards=dataclasses.replace(QUIET.rewards, tracking_progress=None))
+    assert left.only_positive_rewards is None
+    assert with_robot_defaults(left, go1).rewards.tracking_progress == 1.0
+    assert with_robot_defaults(left, cheetah).rewards.tracking_progress == 0.0
+    assert with_robot_defaults(left, go1).only_positive_rewards is False
+    assert with_robot_defaults(left, cheetah).only_positive_rewards is True
+    given = dataclasses.replace(
+        left, only_positive_rewards=False, rewards=dataclasses.replace(left.rewards, tracking_progress=0.5)
+    )
+    assert with_robot_defaults(given, cheetah).only_positive_rewards is False
+    assert with_robot_defaults(given, go1).rewards.tracking_progress == 0.5
+    assert with_robot_defaults(QUIET, go1).rewards.tracking_progress == 0.0  # the paper's default is no robot's

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,6 +12,7 @@ from hacl.envs.randomization import RandomizationConfig
 from hacl.envs.rewards import RewardScales
 from hacl.envs.terrains import TerrainConfig
 from hacl.errors import HaclError
+from hacl.robots.spec import RobotSpec
 
 BACKENDS = ("cpu", "warp")
 """Physics engines behind hacl.envs.physics: mujoco.batch on the CPU, MuJoCo Warp."""
@@ -129,3 +131,13 @@ class EnvConfig:
     @property
     def max_episode_steps(self) -> int:
         return round(self.episode_length_s / self.control_dt)
+
+
+def with_robot_defaults(config: EnvConfig, robot: RobotSpec) -> EnvConfig:
+    """The config with the fields it leaves to the robot (None) taken from the robot's spec: the reward clip
+    and the progress term's scale, so that one preset serves every robot."""
+    clip = robot.only_positive_rewards if config.only_positive_rewards is None else config.only_positive_rewards
+    progress = config.rewards.tracking_progress
+    progress = robot.tracking_progress if progress is None else progress
+    rewards = dataclasses.replace(config.rewards, tracking_progress=progress)
+    return dataclasses.replace(config, only_positive_rewards=clip, rewards=rewards)

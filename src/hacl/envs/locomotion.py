@@ -24,7 +24,7 @@ import torch
 from hacl.curricula.base import Curriculum
 from hacl.envs import observations as obs_terms
 from hacl.envs import terms
-from hacl.envs.config import EnvConfig
+from hacl.envs.config import EnvConfig, with_robot_defaults
 from hacl.envs.episodes import curriculum_signal, episode_log
 from hacl.envs.heading import heading_correction, wrap_angle, yaw_angle
 from hacl.envs.model import build_model
@@ -60,9 +60,9 @@ class LocomotionEnv:
     """Velocity tracking for ``num_envs`` robots; numpy in, numpy out (see :mod:`hacl.envs.vec_env`)."""
 
     def __init__(self, config: EnvConfig, curriculum: Curriculum | None = None) -> None:
-        self.config = config
         self.curriculum = curriculum
         self.model, self.robot, terrain_geoms = build_model(config)
+        self.config = config = with_robot_defaults(config, self.robot)
         self.num_envs = n = config.num_envs
         self.num_actions = NUM_JOINTS
         self.dt = config.control_dt
@@ -77,8 +77,6 @@ class LocomotionEnv:
 
         model = self.model
         self.default_pose = np.asarray(self.robot.default_pose)
-        clip = config.only_positive_rewards
-        self.only_positive_rewards = self.robot.only_positive_rewards if clip is None else clip
         ranges = np.asarray(self.robot.joint_ranges)
         self.joint_lower, self.joint_upper = ranges[:, 0], ranges[:, 1]
         self.torque_limits = np.asarray(self.robot.torque_limits)
@@ -217,7 +215,7 @@ class LocomotionEnv:
         penalty = 1.0 if self.curriculum is None else self.curriculum.penalty_scale(self.step_count)
         weighted = terms.weighted_rewards(values, cfg.rewards, self.dt, penalty)
         rewards = np.sum(list(weighted.values()), axis=0)
-        if self.only_positive_rewards:
+        if cfg.only_positive_rewards:
             rewards = np.maximum(rewards, 0.0)
         rewards[bad_action | blown_up] = 0.0
         self.last_joint_vel = data.state.joint_vel.copy()

@@ -27,9 +27,10 @@ class RewardScales:
     collision: float = -1.0
     dof_pos_limits: float = -10.0
     feet_air_time: float = 1.0
-    tracking_progress: float = 0.0
+    tracking_progress: float | None = 0.0
     """Not in the paper (0): pays the share of the commanded speed reached along its direction, so that a
-    policy short of a fast command by more than the kernel's width still gains by running (docs/training.md)."""
+    policy short of a fast command by more than the kernel's width still gains by running (docs/training.md).
+    None: the robot's ``RobotSpec.tracking_progress`` (the cpu preset; 1.0 for the Go1 only)."""
     tracking_sigma: float = 0.25
     """sigma of the tracking kernels exp(-error^2 / sigma) (SPEC: 0.25)."""
     air_time_target: float = 0.5

@@ -92,6 +92,7 @@ GO1 = RobotSpec(
     kd=0.5,
     action_scale=0.25,
     total_mass=12.743448,
+    tracking_progress=1.0,
     sources=(
         "google-deepmind/mujoco_menagerie/unitree_go1/go1.xml@28ffb48b5c1d",
         "google-deepmind/mujoco_menagerie/unitree_go1/go1.xml@785e57b07f3d",

@@ -145,6 +145,10 @@ class RobotSpec:
     only_positive_rewards: bool = False
     """Clip each step's summed reward at 0 by default (``EnvConfig.only_positive_rewards``): for a robot whose
     penalties outweigh what a young policy earns (the Mini Cheetah's, see its module)."""
+    tracking_progress: float = 0.0
+    """The progress term's scale where the config leaves it to the robot (``RewardScales.tracking_progress``
+    None, as the cpu preset does): 1.0 made a Go1 fast; a Go2 and a Mini Cheetah lost their 10-minute 1 m/s bar
+    with it (docs/training.md), so theirs is 0."""
     balance_inertia: bool = False
     """Compile with balanceinertia (needed where a published inertia breaks the triangle inequality)."""
 

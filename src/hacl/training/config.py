@@ -157,9 +157,10 @@ def _cpu_recipe(config: TrainConfig) -> TrainConfig:
     preset's recipe"): the heading hold at gain 1.0 (legged_gym's 0.5 left 1.2 m of drift at 4 m/s), and a
     command box for forward speed: backward at most 1 m/s and turns at most 2 rad/s (the paper's box spent
     47 % of the draws backward and 38 % beyond 2 rad/s, 1 % on the fastest forward cells), same cell sizes.
-    Not in it: the progress term (``--env.rewards.tracking-progress 1.0``), which makes a Go1 fast but cost the
-    Go2 and the Mini Cheetah their 10-minute 1 m/s bar (docs/training.md)."""
-    env = dataclasses.replace(config.env, num_envs=1024, heading_gain=1.0)
+    The progress term is left to the robot (``RobotSpec.tracking_progress``): on for the Go1, which it made fast,
+    off for the Go2 and the Mini Cheetah, which lost their 10-minute 1 m/s bar with it (docs/training.md)."""
+    rewards = dataclasses.replace(config.env.rewards, tracking_progress=None)
+    env = dataclasses.replace(config.env, num_envs=1024, heading_gain=1.0, rewards=rewards)
     policy = dataclasses.replace(config.policy, hidden_dims=(256, 128, 64))
     grid = dataclasses.replace(config.grid, limits=(7.0, 1.0, 2.0), bins=(20, 10, 10), reverse_vx_limit=1.0)
     return dataclasses.replace(config, env=env, policy=policy, grid=grid)
