@@ -155,8 +155,8 @@ def test_vx_is_judged_away_from_the_corners_of_the_other_axes(judged_on):
         )
     core = grid.bin_of(np.array([[1.45, 0.1, 0.3]]))[0]
     corner = grid.bin_of(np.array([[1.45, 0.9, 2.4]]))[0]
-    lin = np.r_[np.full(60, 0.9), np.full(40, 0.3)]  # edge mean 0.66, core mean 0.9
-    exp.observe(np.r_[np.full(60, core), np.full(40, corner)], lin, np.full(100, 0.9))
+    lin = np.r_[np.full(60, 0.9), np.full(90, 0.3)]  # edge: mean 0.54, share 0.4; core: mean 0.9, share 1
+    exp.observe(np.r_[np.full(60, core), np.full(90, corner)], lin, np.full(150, 0.9))
     assert (exp.half_width[0] == 2.0) == (judged_on == "core")
 
 

@@ -7,11 +7,11 @@ axis, by default only where the two other axes stay inside the initial box (``ju
 faster vx is judged at modest sideways and turn commands, not at the box's corners, where a Go1 at
 vx 1.5, vy 1, wz 2.5 never tracks 0.8 and the box stalled for 270 iterations with ``"edge"``). Events that
 land in them are accumulated; once ``min_episodes`` of them have arrived the axis grows if the window
-succeeds, and the window starts again either way. What succeeds is ``success_rule``: ``"mean"``, the
-window's mean ``r_lin`` and mean ``r_ang`` both beat the thresholds (Margolis et al.: 0.8 and 0.5), or
-``"share"``, at least ``success_share`` of its episodes beat both, each on its own (grid_adaptive's
-per-episode success, voted over the window), so that a few falls, which score ~0, do not veto a frontier
-the policy otherwise tracks.
+succeeds, and the window starts again either way. What succeeds is ``success_rule``: ``"share"`` (the
+default, chosen by measurement: docs/curricula.md), at least ``success_share`` of its episodes beat both
+thresholds (Margolis et al.: 0.8 and 0.5), each on its own (grid_adaptive's per-episode success, voted over the
+window), so that a few falls, which score ~0, do not veto a frontier the policy otherwise tracks; or
+``"mean"``, the window's mean ``r_lin`` and mean ``r_ang`` both beat them.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ class ExpansionConfig:
     judged_on: Literal["core", "edge"] = "core"
     """An axis's frontier: its edge cells within the initial box on the other axes ('core'), or all of them
     ('edge', corners included)."""
-    success_rule: Literal["mean", "share"] = "mean"
+    success_rule: Literal["mean", "share"] = "share"
     """When a window succeeds: its mean r_lin and r_ang beat the thresholds ('mean'), or at least
     ``success_share`` of its episodes beat both ('share')."""
     success_share: float = 0.5
