@@ -32,17 +32,17 @@ class ExpansionConfig:
     """When the active box grows."""
 
     r_lin_threshold: float = 0.8
-    """Mean frontier r_lin above which an axis grows (Margolis et al., rapid locomotion: 0.8)."""
+    """r_lin a frontier episode ('share') or the window's mean ('mean') must beat (Margolis et al.: 0.8)."""
     r_ang_threshold: float = 0.5
-    """Mean frontier r_ang above which an axis grows (Margolis et al.: 0.5)."""
+    """r_ang a frontier episode ('share') or the window's mean ('mean') must beat (Margolis et al.: 0.5)."""
     min_episodes: int = 50
     """Frontier episodes per axis averaged for one decision (the update window)."""
     judged_on: Literal["core", "edge"] = "core"
     """An axis's frontier: its edge cells within the initial box on the other axes ('core'), or all of them
     ('edge', corners included)."""
     success_rule: Literal["mean", "share"] = "share"
-    """When a window succeeds: its mean r_lin and r_ang beat the thresholds ('mean'), or at least
-    ``success_share`` of its episodes beat both ('share')."""
+    """When a window succeeds: at least ``success_share`` of its episodes beat both thresholds ('share', the
+    default), or its mean r_lin and mean r_ang do ('mean', the literal reading)."""
     success_share: float = 0.5
     """'share' rule: the fraction of a window's episodes that must each beat both thresholds."""
 
