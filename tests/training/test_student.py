@@ -48,3 +48,32 @@ def test_the_student_is_a_frozen_exportable_copy_that_needs_only_history():
         torch.testing.assert_close(scripted(obs["history"]), before, rtol=1e-6, atol=1e-6)
         # the newest frame of the history is the current policy observation, as the docstring says
         torch.testing.assert_close(obs["history"][:, -obs["policy"].shape[-1] :], obs["policy"])
+
+
+def _dagger(interval: int, start: int) -> TrainConfig:
+    return dataclasses.replace(
+        SMALL, student=dataclasses.replace(SMALL.student, dagger_interval=interval, dagger_start=start)
+    )
+
+
+def test_dagger_iterations_come_every_interval_from_the_start_and_never_when_off():
+    every_third = Trainer(_dagger(3, 2))
+    assert [i for i in range(12) if every_third.student_drives(i)] == [4, 7, 10]
+    assert not any(Trainer(SMALL).student_drives(i) for i in range(12))
+
+
+def test_a_student_driven_iteration_trains_only_the_student_on_its_own_rollout():
+    trainer = Trainer(_dagger(2, 0))
+    trainer.train(1)  # a PPO iteration
+    teacher = [p.detach().clone() for m in (trainer.alg.actor, trainer.alg.critic) for p in m.parameters()]
+    student = [p.detach().clone() for p in trainer.distillation.adaptation.parameters()]
+    trainer.train(2)  # the student drives
+    after = [p for m in (trainer.alg.actor, trainer.alg.critic) for p in m.parameters()]
+    assert all(torch.equal(a, b) for a, b in zip(teacher, after, strict=True))
+    assert not all(
+        torch.equal(a, b) for a, b in zip(student, trainer.distillation.adaptation.parameters(), strict=True)
+    )
+    ppo, dagger = trainer.history
+    assert "loss/surrogate" in ppo and "episode/length_s" in ppo and not any(k.startswith("dagger/") for k in ppo)
+    assert "dagger/student/latent_mse" in dagger and "dagger/episode/length_s" in dagger
+    assert not any(k.startswith(("loss/", "episode/", "student/")) for k in dagger)

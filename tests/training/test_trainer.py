@@ -10,7 +10,7 @@ import torch
 from hacl.curricula.hacl import HACLConfig
 from hacl.envs import EnvConfig
 from hacl.errors import HaclError
-from hacl.training.config import PolicyConfig, TrainConfig
+from hacl.training.config import PolicyConfig, StudentConfig, TrainConfig
 from hacl.training.run_folder import load_checkpoint, prepare_run_dir
 from hacl.training.runs import resume_training, run_training
 from hacl.training.trainer import Trainer
@@ -26,15 +26,19 @@ def _params(trainer):
     return torch.cat([p.detach().flatten() for module in modules for p in module.parameters()])
 
 
-def test_resume_from_a_checkpoint_is_exact(tmp_path):
-    straight = Trainer(SMALL)
+DAGGER = dataclasses.replace(SMALL, student=StudentConfig(dagger_interval=2))
+
+
+@pytest.mark.parametrize("config", [SMALL, DAGGER], ids=["teacher", "with-student-driven-iterations"])
+def test_resume_from_a_checkpoint_is_exact(tmp_path, config):
+    straight = Trainer(config)
     straight.train(4)
 
-    first = Trainer(SMALL)
+    first = Trainer(config)
     first.train(2)
     first.save(tmp_path / "half.pt")
     del first
-    resumed = Trainer(dataclasses.replace(SMALL, seed=SMALL.seed))
+    resumed = Trainer(dataclasses.replace(config, seed=config.seed))
     resumed.load(tmp_path / "half.pt")
     resumed.train(4)
 
@@ -118,6 +122,9 @@ def test_bad_training_config_is_one_clear_error():
         dataclasses.replace(SMALL, curriculum=HACLConfig(predictor="transformer"))
     with pytest.raises(HaclError, match="iterations"):
         TrainConfig(iterations=0)
+    for interval, start in ((1, 0), (-2, 0), (4, -1)):
+        with pytest.raises(HaclError, match=r"student.dagger-interval must be 0 \(off\) or >= 2"):
+            TrainConfig(student=StudentConfig(dagger_interval=interval, dagger_start=start))
     if not torch.cuda.is_available():
         with pytest.raises(HaclError, match="device 'cuda' is not available"):
             TrainConfig(device="cuda")

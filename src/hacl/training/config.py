@@ -71,12 +71,19 @@ class PolicyConfig:
 
 @dataclass(frozen=True)
 class StudentConfig:
-    """The adaptation module, trained beside PPO on every rollout (rapid-locomotion style)."""
+    """The adaptation module, trained beside PPO on every rollout (rapid-locomotion style), and optionally on
+    rollouts the student drives itself (DAgger, as in RMA's second phase)."""
 
     hidden_dims: tuple[int, ...] = (128, 64)
     learning_rate: float = 1e-3
     num_learning_epochs: int = 1
     num_mini_batches: int = 4
+    dagger_interval: int = 0
+    """0: never; N >= 2: from ``dagger_start`` on, every N-th iteration the student drives the rollout
+    (deterministic, as deployed) and only the adaptation module learns, on the states its own errors lead to,
+    which the teacher's rollouts do not visit; PPO skips that iteration."""
+    dagger_start: int = 0
+    """The first iteration that may be a student-driven one (the teacher has to run before its student can)."""
 
 
 TRAINING_CURRICULA = tuple(name for name in CURRICULA if name != "fixed_command")
@@ -136,6 +143,11 @@ class TrainConfig:
             raise HaclError(f"policy.init_std must be positive, got {self.policy.init_std}")
         if self.policy.latent_dim < 1 or self.student.num_mini_batches < 1 or self.student.num_learning_epochs < 1:
             raise HaclError("policy.latent_dim, student.num_mini_batches and student.num_learning_epochs must be >= 1")
+        if self.student.dagger_interval == 1 or self.student.dagger_interval < 0 or self.student.dagger_start < 0:
+            raise HaclError(
+                "student.dagger-interval must be 0 (off) or >= 2 (1 would leave PPO no iteration) and "
+                f"student.dagger-start >= 0, got {self.student.dagger_interval} and {self.student.dagger_start}"
+            )
         if self.device != "cpu" and not (self.device.startswith("cuda") and torch.cuda.is_available()):
             raise HaclError(f"device '{self.device}' is not available here (torch sees no CUDA GPU); use --device cpu")
         batch = self.env.num_envs * self.ppo.num_steps_per_env
@@ -158,12 +170,14 @@ def _cpu_recipe(config: TrainConfig) -> TrainConfig:
     command box for forward speed: backward at most 1 m/s and turns at most 2 rad/s (the paper's box spent
     47 % of the draws backward and 38 % beyond 2 rad/s, 1 % on the fastest forward cells), same cell sizes.
     The progress term is left to the robot (``RobotSpec.tracking_progress``): on for the Go1, which it made fast,
-    off for the Go2 and the Mini Cheetah, which lost their 10-minute 1 m/s bar with it (docs/training.md)."""
+    off for the Go2 and the Mini Cheetah, which lost their 10-minute 1 m/s bar with it (docs/training.md). From
+    iteration 300 every 5th rollout is the student's own (DAgger): it closed most of a student-teacher gap at 6 m/s."""
     rewards = dataclasses.replace(config.env.rewards, tracking_progress=None)
     env = dataclasses.replace(config.env, num_envs=1024, heading_gain=1.0, rewards=rewards)
     policy = dataclasses.replace(config.policy, hidden_dims=(256, 128, 64))
     grid = dataclasses.replace(config.grid, limits=(7.0, 1.0, 2.0), bins=(20, 10, 10), reverse_vx_limit=1.0)
-    return dataclasses.replace(config, env=env, policy=policy, grid=grid)
+    student = dataclasses.replace(config.student, dagger_interval=5, dagger_start=300)
+    return dataclasses.replace(config, env=env, policy=policy, grid=grid, student=student)
 
 
 PRESETS: dict[str, Callable[[TrainConfig], TrainConfig]] = {"default": lambda config: config, "cpu": _cpu_recipe}

@@ -3,7 +3,8 @@
 The algorithm is rsl-rl's ``PPO`` (built by ``PPO.construct_algorithm`` from the same config dict its
 ``OnPolicyRunner`` takes), with the teacher's actor a :class:`TeacherActor` (policy observation plus an
 encoded privileged latent). After each PPO update the student's adaptation module learns to infer
-that latent from the rollout's observation histories (:class:`Distillation`). The iteration loop is the
+that latent from the rollout's observation histories (:class:`Distillation`); with
+``student.dagger_interval`` some iterations are the student's own rollouts instead. The iteration loop is the
 runner's own, written out here so that each iteration can train the student, hand its metrics to a
 ``progress_fn`` (Brax style), log the curriculum's ``stats()``, and checkpoint what
 ``OnPolicyRunner.save`` does not hold: the student, the curriculum, the env's physics state and
@@ -26,6 +27,7 @@ from typing import Any
 import numpy as np
 import torch
 from rsl_rl.algorithms import PPO
+from tensordict import TensorDict
 from torch.utils.tensorboard import SummaryWriter
 
 from hacl.envs.observations import POLICY_DIM
@@ -233,22 +235,12 @@ class Trainer:
         with self._stop_on_signals():
             while self.iteration < until:
                 start = time.perf_counter()
-                logs: list[dict[str, float]] = []
-                with torch.inference_mode():
-                    for _ in range(steps):
-                        actions = self.alg.act(obs)
-                        obs, rewards, dones, extras = self.env.step(actions)
-                        self.alg.process_env_step(obs, rewards, dones, extras)
-                        logs.append(extras["log"])
-                    self.alg.compute_returns(obs)
-                collect = time.perf_counter() - start
-                with self._update_autocast():
-                    losses = self.alg.update()
-                    losses |= self.distillation.update(self.alg.storage.observations)
+                iteration = self._dagger_iteration if self.student_drives(self.iteration) else self._ppo_iteration
+                obs, metrics, collected = iteration(obs, steps)
                 self.iteration += 1
-                metrics = _mean_logs(logs) | {k if "/" in k else f"loss/{k}": float(v) for k, v in losses.items()}
                 metrics |= {f"curriculum/{k}": float(v) for k, v in self.curriculum.stats().items()}
                 elapsed = time.perf_counter() - start
+                collect = collected - start
                 metrics |= {
                     "perf/env_steps_per_s": self.env.num_envs * steps / elapsed,
                     "perf/collect_s": collect,
@@ -274,6 +266,42 @@ class Trainer:
                     break
         if writer is not None:
             writer.close()
+
+    def student_drives(self, iteration: int) -> bool:
+        """Whether iteration ``iteration`` (0-based) is a student-driven (DAgger) one."""
+        interval, begin = self.config.student.dagger_interval, self.config.student.dagger_start
+        return interval > 0 and iteration >= begin and (iteration - begin) % interval == interval - 1
+
+    def _ppo_iteration(self, obs: TensorDict, steps: int) -> tuple[TensorDict, dict[str, float], float]:
+        """The teacher's rollout, its PPO update and the student's update on the same histories."""
+        logs: list[dict[str, float]] = []
+        with torch.inference_mode():
+            for _ in range(steps):
+                actions = self.alg.act(obs)
+                obs, rewards, dones, extras = self.env.step(actions)
+                self.alg.process_env_step(obs, rewards, dones, extras)
+                logs.append(extras["log"])
+            self.alg.compute_returns(obs)
+        collected = time.perf_counter()
+        with self._update_autocast():
+            losses = self.alg.update()
+            losses |= self.distillation.update(self.alg.storage.observations)
+        return obs, _mean_logs(logs) | {k if "/" in k else f"loss/{k}": float(v) for k, v in losses.items()}, collected
+
+    def _dagger_iteration(self, obs: TensorDict, steps: int) -> tuple[TensorDict, dict[str, float], float]:
+        """The student's rollout (deterministic) and the student's update on it; its metrics under ``dagger/``."""
+        logs: list[dict[str, float]] = []
+        visited = []
+        student = self.student_policy()
+        with torch.inference_mode():
+            for _ in range(steps):
+                visited.append(obs.clone())
+                obs, _, _, extras = self.env.step(student(obs["history"]))
+                logs.append(extras["log"])
+        collected = time.perf_counter()
+        with self._update_autocast():
+            losses = self.distillation.update(torch.stack(visited))
+        return obs, {f"dagger/{k}": v for k, v in (_mean_logs(logs) | losses).items()}, collected
 
     def _update_autocast(self) -> torch.autocast:
         """bfloat16 autocast around the updates when the config asks for it (a no-op context otherwise)."""
