@@ -19,6 +19,12 @@ def series(history: list[dict[str, float]], key: str) -> np.ndarray:
     return np.array([h.get(key, np.nan) for h in history], dtype=np.float64)
 
 
+def latest(history: list[dict[str, float]]) -> dict[str, float]:
+    """Each logged scalar's value at the last iteration that logged it (iterations log different sets: PPO's
+    losses and the teacher's episodes are absent from student-driven ones)."""
+    return {key: value for row in history for key, value in row.items()}
+
+
 def write_csv(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
     """Rows as a CSV whose header is every key in order of first appearance (a missing value is empty)."""
     keys = list(dict.fromkeys(k for row in rows for k in row))

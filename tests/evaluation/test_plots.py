@@ -2,7 +2,8 @@
 
 import csv
 
-from hacl.training.report import milestones, plot_training
+from hacl.training.config import TrainConfig, apply_preset
+from hacl.training.report import milestones, plot_training, write_report
 
 
 def _history():
@@ -31,3 +32,13 @@ def test_the_training_plot_writes_exactly_the_logged_series(tmp_path):
         rows = list(csv.DictReader(f))
     assert (tmp_path / "training.png").stat().st_size > 0
     assert [float(r["curriculum/vx_max"]) for r in rows] == [h["curriculum/vx_max"] for h in history]
+
+
+def test_the_report_shows_each_metric_at_the_last_iteration_that_logged_it(tmp_path):
+    history = _history()
+    history[-2] |= {"episode/r_lin": 0.75, "episode/length_s": 19.0}  # a PPO iteration
+    history[-1] |= {"dagger/episode/r_lin": 0.5, "dagger/student/latent_mse": 0.1}  # then a student-driven one
+    write_report(tmp_path, apply_preset(TrainConfig(), "cpu"), history)
+    table = (tmp_path / "report.md").read_text()
+    assert "| episode/r_lin | 0.750 |" in table and "| dagger/episode/r_lin | 0.500 |" in table
+    assert "20 iterations" in table

@@ -15,7 +15,7 @@ import numpy as np
 
 from hacl.curricula.base import sampler_name
 from hacl.evaluation.report import top_speed
-from hacl.plotting import series
+from hacl.plotting import latest, series
 
 NAN = math.nan
 
@@ -124,7 +124,7 @@ def run_record(name: str, spec: Any, evaluation: dict[str, Any], history: list[d
         wz_at_top=_at(flat, wz=wz_top).get("wz_achieved", NAN),
         top_speed=top_speed(flat).get("vx_achieved", NAN),
         vx_max_reached=float(np.nanmax(series(history, "curriculum/vx_max"))),
-        r_lin_last=history[-1].get("episode/r_lin", NAN),
+        r_lin_last=latest(history).get("episode/r_lin", NAN),
         train_minutes=history[-1].get("perf/wall_s", NAN) / 60,
         tracking=tuple(
             CommandTracking(r["vx_command"], r["vx_achieved"], r["success"]) for r in flat if r["wz_command"] == 0

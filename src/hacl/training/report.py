@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from hacl.curricula.base import curriculum_label
-from hacl.plotting import save_figure, series
+from hacl.plotting import latest, save_figure, series
 
 LEARNING_KEYS = ("episode/r_lin", "episode/r_ang")
 EXPANSION_KEYS = ("curriculum/vx_max", "curriculum/vy_max", "curriculum/wz_max")
@@ -99,14 +99,14 @@ def sampler_diagnostics(history: list[dict[str, float]], rows: int = 8) -> list[
 def write_report(run_dir: Path, config: Any, history: list[dict[str, float]]) -> None:
     """report.md and training.png in the run folder, from the run's own logged metrics."""
     plot_training(history, run_dir / "training.png")
-    last = history[-1]
+    last = latest(history)
     lines = [
         f"# Training run `{run_dir.name}`",
         "",
         f"{config.env.robot}, curriculum `{curriculum_label(config.curriculum)}`"
         + f", {config.env.num_envs} envs, seed {config.seed}, {int(last['iteration'])} iterations.",
         "",
-        "| metric | last iteration |",
+        "| metric | last logged value |",
         "| --- | --- |",
     ]
     for key in (
@@ -118,6 +118,8 @@ def write_report(run_dir: Path, config: Any, history: list[dict[str, float]]) ->
         "curriculum/wz_max",
         "student/latent_mse",
         "student/action_mse",
+        "dagger/episode/r_lin",
+        "dagger/student/latent_mse",
         "perf/env_steps_per_s",
     ):
         if key in last:
