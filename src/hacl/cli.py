@@ -225,22 +225,25 @@ def train(args: list[str]) -> None:
             TrainConfig, _curriculum_last(args), apply_preset(TrainConfig(), preset or "default"), "hacl train"
         )
     bars: list[tqdm] = []
+    teacher_r_lin = float("nan")  # the last PPO iteration's (a student-driven one logs under dagger/)
 
     def progress(step: Progress) -> None:
         """A bar of the time budget when there is one (so that --iterations 5000 shows no 9-hour ETA), else of
-        the iterations; the iteration, throughput, box and tracking in the postfix."""
+        the iterations; the iteration, throughput, box and the teacher's tracking in the postfix."""
+        nonlocal teacher_r_lin
         if not bars:  # made at the first iteration, so that input errors print alone
             if step.budget_s is not None:
                 bars.append(tqdm(total=round(step.budget_s), unit="s", bar_format=TIME_BAR))
             else:
                 bars.append(tqdm(total=max(step.until, step.iteration), initial=step.iteration - 1, unit="it"))
         bar = bars[0]
+        teacher_r_lin = step.metrics.get("episode/r_lin", teacher_r_lin)
         bar.n = min(round(step.elapsed_s), bar.total) if step.budget_s is not None else step.iteration
         bar.set_postfix(
             it=f"{step.iteration}/{step.until}",
             steps_s=f"{step.metrics['perf/env_steps_per_s']:.0f}",
             vx_max=f"{step.metrics['curriculum/vx_max']:.1f}",
-            r_lin=f"{step.metrics.get('episode/r_lin', float('nan')):.2f}",
+            r_lin=f"{teacher_r_lin:.2f}",
         )
         bar.refresh()
 
