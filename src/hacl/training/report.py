@@ -17,8 +17,9 @@ EXPANSION_KEYS = ("curriculum/vx_max", "curriculum/vy_max", "curriculum/wz_max")
 
 def _draw_history(ax, history: list[dict[str, float]], keys: tuple[str, ...], ylabel: str) -> dict[str, np.ndarray]:
     data = {"iteration": series(history, "iteration")} | {key: series(history, key) for key in keys}
-    for key in keys:
-        ax.plot(data["iteration"], data[key], label=key.split("/")[-1])
+    for key in keys:  # each through the iterations that logged it (student-driven ones log other keys)
+        logged = np.isfinite(data[key])
+        ax.plot(data["iteration"][logged], data[key][logged], label=key.split("/")[-1])
     ax.set_xlabel("iteration")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
