@@ -235,8 +235,8 @@ class Trainer:
         with self._stop_on_signals():
             while self.iteration < until:
                 start = time.perf_counter()
-                iteration = self._dagger_iteration if self.student_drives(self.iteration) else self._ppo_iteration
-                obs, metrics, collected = iteration(obs, steps)
+                run_iteration = self._dagger_iteration if self.student_drives(self.iteration) else self._ppo_iteration
+                obs, metrics, collected = run_iteration(obs, steps)
                 self.iteration += 1
                 metrics |= {f"curriculum/{k}": float(v) for k, v in self.curriculum.stats().items()}
                 elapsed = time.perf_counter() - start
