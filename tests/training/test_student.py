@@ -57,9 +57,9 @@ def _dagger(interval: int, start: int) -> TrainConfig:
 
 
 def test_dagger_iterations_come_every_interval_from_the_start_and_never_when_off():
-    every_third = Trainer(_dagger(3, 2))
+    every_third = _dagger(3, 2).student
     assert [i for i in range(12) if every_third.student_drives(i)] == [4, 7, 10]
-    assert not any(Trainer(SMALL).student_drives(i) for i in range(12))
+    assert not any(SMALL.student.student_drives(i) for i in range(12))
 
 
 def test_a_student_driven_iteration_trains_only_the_student_on_its_own_rollout():

@@ -85,6 +85,11 @@ class StudentConfig:
     dagger_start: int = 0
     """The first iteration that may be a student-driven one (the teacher has to run before its student can)."""
 
+    def student_drives(self, iteration: int) -> bool:
+        """Whether iteration ``iteration`` (0-based) is a student-driven (DAgger) one."""
+        interval, begin = self.dagger_interval, self.dagger_start
+        return interval > 0 and iteration >= begin and (iteration - begin) % interval == interval - 1
+
 
 TRAINING_CURRICULA = tuple(name for name in CURRICULA if name != "fixed_command")
 """Every sampler a run can train with (fixed_command holds constant commands: evaluation, play, tests)."""

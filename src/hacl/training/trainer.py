@@ -235,7 +235,8 @@ class Trainer:
         with self._stop_on_signals():
             while self.iteration < until:
                 start = time.perf_counter()
-                run_iteration = self._dagger_iteration if self.student_drives(self.iteration) else self._ppo_iteration
+                student_drives = self.config.student.student_drives(self.iteration)
+                run_iteration = self._dagger_iteration if student_drives else self._ppo_iteration
                 obs, metrics, collected = run_iteration(obs, steps)
                 self.iteration += 1
                 metrics |= {f"curriculum/{k}": float(v) for k, v in self.curriculum.stats().items()}
@@ -266,11 +267,6 @@ class Trainer:
                     break
         if writer is not None:
             writer.close()
-
-    def student_drives(self, iteration: int) -> bool:
-        """Whether iteration ``iteration`` (0-based) is a student-driven (DAgger) one."""
-        interval, begin = self.config.student.dagger_interval, self.config.student.dagger_start
-        return interval > 0 and iteration >= begin and (iteration - begin) % interval == interval - 1
 
     def _ppo_iteration(self, obs: TensorDict, steps: int) -> tuple[TensorDict, dict[str, float], float]:
         """The teacher's rollout, its PPO update and the student's update on the same histories."""
