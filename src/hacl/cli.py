@@ -11,6 +11,7 @@ import tyro
 
 from hacl.errors import HaclError, TrainingInterrupted
 from hacl.evaluation.evaluate import EvalConfig
+from hacl.evaluation.selection import SelectConfig
 from hacl.evaluation.video import PlayConfig
 from hacl.experiments.run import ExperimentConfig
 from hacl.experiments.surrogate import SurrogateComparisonConfig, run_comparison
@@ -28,7 +29,12 @@ def testbed(config: Annotated[SurrogateComparisonConfig, tyro.conf.arg(name="")]
     print(f"wrote {config.out}/report.md, table.md, results.csv, comparison.png ({len(result['rows'])} rows)")
 
 
-DEFAULT_EVAL, DEFAULT_PLAY, DEFAULT_EXPERIMENT = EvalConfig(), PlayConfig(), ExperimentConfig()
+DEFAULT_EVAL, DEFAULT_SELECT, DEFAULT_PLAY, DEFAULT_EXPERIMENT = (
+    EvalConfig(),
+    SelectConfig(),
+    PlayConfig(),
+    ExperimentConfig(),
+)
 
 
 def evaluate(
@@ -50,6 +56,24 @@ def evaluate(
         print(f"{where}: eval.md, eval.json, plots (checkpoint iteration {result['iteration']})")
     if len(runs) > 1:
         print(f"aggregate over {len(runs)} runs: {out or Path(runs[0]).parent / 'eval_summary'}/eval.md")
+
+
+def select(
+    run: Annotated[Path, tyro.conf.Positional],
+    config: Annotated[SelectConfig, tyro.conf.arg(name="")] = DEFAULT_SELECT,
+    out: Path | None = None,
+) -> None:
+    """Score RUN's saved checkpoints (every --every iterations and the last) on one sweep and name the best one:
+    selection.md, selection.json, selection.png in --out (default RUN/selection)."""
+    from hacl.evaluation.selection import select_checkpoint
+
+    result = select_checkpoint(run, config, out)
+    best = next(r for r in result["rows"] if r["checkpoint"] == result["best"])
+    print(
+        f"{out or Path(run) / 'selection'}: selection.md, selection.json, selection.png ({len(result['rows'])} "
+        f"checkpoints); best {best['checkpoint']} (iteration {best['iteration']}, score {best['score']:.3f}): "
+        f"hacl eval {run} --checkpoint {best['checkpoint']}"
+    )
 
 
 def play(
@@ -106,6 +130,7 @@ COMMANDS = {
     "train": _train_entry,
     "testbed": testbed,
     "eval": evaluate,
+    "select": select,
     "play": play,
     "export": export,
     "experiment": experiment,

@@ -35,12 +35,19 @@ def file_in_the_way(path: Path) -> Path | None:
     return next((p for p in (path, *path.parents) if p.exists() and not p.is_dir()), None)
 
 
-def make_output_folder(path: Path) -> Path:
-    """Create ``path`` as a folder (parents included), or one line saying why it cannot be one."""
+def check_output_folder(path: Path) -> Path:
+    """``path``, or one line if a file stands where it or one of its parents would be (checked before work
+    whose output goes there)."""
     path = Path(path)
     blocker = file_in_the_way(path)
     if blocker is not None:
         raise HaclError(f"cannot write into {path}: {blocker} is a file")
+    return path
+
+
+def make_output_folder(path: Path) -> Path:
+    """Create ``path`` as a folder (parents included), or one line saying why it cannot be one."""
+    path = check_output_folder(path)
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as err:

@@ -10,32 +10,16 @@ import numpy as np
 import pytest
 import torch
 
-from hacl.envs import EnvConfig
 from hacl.errors import HaclError
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.export import export_run
 from hacl.evaluation.report import evaluate_run, evaluate_runs
 from hacl.evaluation.video import PlayConfig, play
-from hacl.training.config import PolicyConfig, TrainConfig
 from hacl.training.policies import load_policies
 from hacl.training.run_folder import load_checkpoint
-from hacl.training.runs import run_training
 
 TINY_EVAL = EvalConfig(vx=(1.0, 2.3), wz=(1.0,), episodes=2, duration_s=1.5, steady_from_s=0.5)
 """2.3 m/s is not a float32 number: its episodes must still be found (the env holds commands in float32)."""
-
-
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    root = tmp_path_factory.mktemp("runs")
-    config = TrainConfig(
-        env=EnvConfig(num_envs=16),
-        policy=PolicyConfig(hidden_dims=(32, 16)),
-        iterations=3,
-        save_interval=1,
-        log_dir=root,
-    )
-    return [run_training(dataclasses.replace(config, seed=seed, run_name=f"seed{seed}")) for seed in (0, 1)]
 
 
 def test_eval_writes_tables_and_plots_from_the_logged_data(runs, tmp_path):

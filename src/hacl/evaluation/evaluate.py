@@ -226,14 +226,17 @@ def episode_metrics(traj: Trajectory, steady_from_s: float) -> dict[str, np.ndar
 METRICS = ("success", "vx_achieved", "wz_achieved", "vy_achieved", "cost_of_transport", "stability", "lateral_drift_m")
 
 
+def command_episodes(per_episode: dict[str, np.ndarray], vx: float, wz: float) -> np.ndarray:
+    """Which episodes ran the command (vx, 0, wz): matched to float32 precision, the precision the env holds
+    commands in (4.6 m/s is not 4.6 there)."""
+    return np.isclose(per_episode["vx_command"], vx, atol=1e-5) & np.isclose(per_episode["wz_command"], wz, atol=1e-5)
+
+
 def summarize(per_episode: dict[str, np.ndarray], commands: np.ndarray) -> list[dict[str, float]]:
     """One row per command: mean and 95 % CI of each metric over its episodes (success: Wilson interval)."""
     rows = []
     for vx, _, wz in commands:
-        # the env holds commands in float32: 4.6 m/s is not 4.6 there, so match to float32 precision
-        pick = np.isclose(per_episode["vx_command"], vx, atol=1e-5) & np.isclose(
-            per_episode["wz_command"], wz, atol=1e-5
-        )
+        pick = command_episodes(per_episode, vx, wz)
         row: dict[str, float] = {"vx_command": float(vx), "wz_command": float(wz), "episodes": int(pick.sum())}
         for name in METRICS:
             values = per_episode[name][pick]

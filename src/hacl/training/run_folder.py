@@ -53,8 +53,14 @@ def iteration_name(iteration: int) -> str:
 
 
 def iteration_checkpoints(run_dir: Path) -> list[Path]:
-    """The run's ``iter_*.pt`` checkpoints, oldest first."""
-    return sorted((Path(run_dir) / CHECKPOINTS).glob("iter_*.pt"))
+    """The run's ``iter_NNNNN.pt`` checkpoints, oldest first (other files in the folder are not checkpoints)."""
+    paths = (Path(run_dir) / CHECKPOINTS).glob("iter_*.pt")
+    return sorted((p for p in paths if p.stem.removeprefix("iter_").isdigit()), key=checkpoint_iteration)
+
+
+def checkpoint_iteration(path: Path) -> int:
+    """The iteration an ``iter_NNNNN.pt`` checkpoint is named after."""
+    return int(Path(path).stem.removeprefix("iter_"))
 
 
 def run_checkpoint(run_dir: Path, name: str = LAST) -> Path:
