@@ -69,10 +69,11 @@ def select(
 
     result = select_checkpoint(run, config, out)
     best = next(r for r in result["rows"] if r["checkpoint"] == result["best"])
+    scored = len(result["rows"])
     print(
-        f"{out or Path(run) / 'selection'}: selection.md, selection.json, selection.png ({len(result['rows'])} "
-        f"checkpoints); best {best['checkpoint']} (iteration {best['iteration']}, score {best['score']:.3f}): "
-        f"hacl eval {run} --checkpoint {best['checkpoint']}"
+        f"{out or Path(run) / 'selection'}: selection.md, selection.json, selection.png ({scored} "
+        f"checkpoint{'s' if scored != 1 else ''}); best {best['checkpoint']} (iteration {best['iteration']}, "
+        f"score {best['score']:.3f}): hacl eval {run} --checkpoint {best['checkpoint']}"
     )
 
 
