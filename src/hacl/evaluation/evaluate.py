@@ -232,6 +232,17 @@ def command_episodes(per_episode: dict[str, np.ndarray], vx: float, wz: float) -
     return np.isclose(per_episode["vx_command"], vx, atol=1e-5) & np.isclose(per_episode["wz_command"], wz, atol=1e-5)
 
 
+def command_axis(row: dict[str, float]) -> str:
+    """The axis a sweep command asks for: "vx" for a forward command, "wz" for a turn in place."""
+    return "vx" if row["wz_command"] == 0 else "wz"
+
+
+def command_label(row: dict[str, float]) -> str:
+    """A sweep command as a table shows it: "vx 4", "wz 1"."""
+    axis = command_axis(row)
+    return f"{axis} {row[f'{axis}_command']:g}"
+
+
 def summarize(per_episode: dict[str, np.ndarray], commands: np.ndarray) -> list[dict[str, float]]:
     """One row per command: mean and 95 % CI of each metric over its episodes (success: Wilson interval)."""
     rows = []

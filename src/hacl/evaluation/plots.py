@@ -14,6 +14,7 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
+from hacl.evaluation.evaluate import command_axis
 from hacl.plotting import save_figure
 
 
@@ -49,7 +50,7 @@ def plot_commanded_vs_achieved(rows: list[dict[str, float]], path: Path) -> None
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
     data: dict[str, list[float]] = {"axis": [], "command": [], "achieved": [], "ci": [], "success": []}
     for ax, axis, key in ((left, "vx", "vx_achieved"), (right, "wz", "wz_achieved")):
-        picked = [r for r in rows if (r["wz_command"] == 0) == (axis == "vx")]
+        picked = [r for r in rows if command_axis(r) == axis]
         if not picked:
             ax.set_visible(False)
             continue

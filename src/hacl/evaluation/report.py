@@ -10,7 +10,15 @@ import numpy as np
 
 from hacl.curricula.base import Curriculum, curriculum_label
 from hacl.evaluation import metrics, plots
-from hacl.evaluation.evaluate import METRICS, TRANSFER_CONDITIONS, EvalConfig, evaluate_policy, summarize, write_json
+from hacl.evaluation.evaluate import (
+    METRICS,
+    TRANSFER_CONDITIONS,
+    EvalConfig,
+    command_label,
+    evaluate_policy,
+    summarize,
+    write_json,
+)
 from hacl.evaluation.statistics import finite_mean_ci, format_ci
 from hacl.serialization import make_output_folder, plain
 from hacl.training.config import TrainConfig
@@ -112,7 +120,7 @@ def command_table(rows: list[dict[str, float]], aggregated: bool = False) -> lis
         "| --- |" + " --- |" * (6 if aggregated else 7),
     ]
     for r in rows:
-        command = f"vx {r['vx_command']:g}" if r["wz_command"] == 0 else f"wz {r['wz_command']:g}"
+        command = command_label(r)
         success = _cell(r, "success") if aggregated else f"{r['episodes']} | {_success(r)}"
         lines.append(
             f"| {command} | {success} | {_cell(r, 'vx_achieved')} | {_cell(r, 'wz_achieved')} "

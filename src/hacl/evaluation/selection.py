@@ -17,7 +17,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from hacl.errors import HaclError
-from hacl.evaluation.evaluate import EvalConfig, command_episodes, evaluate_policy, summarize, write_json
+from hacl.evaluation.evaluate import (
+    EvalConfig,
+    command_axis,
+    command_episodes,
+    command_label,
+    evaluate_policy,
+    summarize,
+    write_json,
+)
 from hacl.plotting import save_figure
 from hacl.serialization import check_output_folder, make_output_folder, plain
 from hacl.training.policies import load_policies
@@ -123,19 +131,15 @@ def select_checkpoint(run_dir: Path, config: SelectConfig, out: Path | None = No
     return result
 
 
-def _command_name(row: dict[str, float]) -> str:
-    return f"vx {row['vx_command']:g}" if row["wz_command"] == 0 else f"wz {row['wz_command']:g}"
-
-
 def _achieved(row: dict[str, float]) -> str:
-    value = row["vx_achieved"] if row["wz_command"] == 0 else row["wz_achieved"]
+    value = row[f"{command_axis(row)}_achieved"]
     shown = "–" if not math.isfinite(value) else f"{value:.2f}"
     return f"{shown} ({round(row['success'] * row['episodes'])}/{row['episodes']})"
 
 
 def markdown(result: dict[str, Any], config: SelectConfig) -> str:
     rows = result["rows"]
-    names = [_command_name(r) for r in rows[0]["commands"]]
+    names = [command_label(r) for r in rows[0]["commands"]]
     best = next(r for r in rows if r["checkpoint"] == result["best"])
     run = result["run"]
     lines = [
@@ -178,9 +182,8 @@ def plot_selection(rows: list[dict[str, Any]], path: Path) -> None:
     left.set_ylabel("score")
     left.set_ylim(0, 1)
     for i, command in enumerate(rows[0]["commands"]):
-        name = _command_name(command)
-        key = "vx_achieved" if command["wz_command"] == 0 else "wz_achieved"
-        data[name] = [r["commands"][i][key] for r in rows]
+        name = command_label(command)
+        data[name] = [r["commands"][i][f"{command_axis(command)}_achieved"] for r in rows]
         right.plot(iterations, data[name], marker=".", label=name)
     right.set_xlabel("iteration")
     right.set_ylabel("achieved (m/s, rad/s)")
