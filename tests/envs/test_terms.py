@@ -33,6 +33,8 @@ def test_the_step_reward_is_the_sum_of_the_logged_terms_and_a_zero_scale_drops_a
     logged = {k: v for k, v in full.log.items() if k.startswith("reward/")}
     assert len(logged) == len(terms.REWARD_TERMS)
     assert full.rewards.mean() == pytest.approx(sum(logged.values()))
+    np.testing.assert_allclose(full.rewards, sum(full.reward_terms.values()))  # per env, what eval's table reads
+    assert {f"reward/{name}": float(v.mean()) for name, v in full.reward_terms.items()} == pytest.approx(logged)
     assert "reward/torques" not in reduced.log and full.log["reward/torques"] < 0
     assert reduced.rewards.mean() == pytest.approx(full.rewards.mean() - full.log["reward/torques"])
 

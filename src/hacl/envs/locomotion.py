@@ -54,6 +54,8 @@ class StepResult:
     """(n, 5) normal force on the trunk and the four thighs (N)."""
     foot_contact: np.ndarray
     """(n, 4) bool: each foot on the ground."""
+    reward_terms: dict[str, np.ndarray]
+    """Per switched-on reward term, its weighted reward (``scale x value x dt``) of each env."""
 
 
 class LocomotionEnv:
@@ -242,7 +244,9 @@ class LocomotionEnv:
         self.observations = self._observe(fill_history=done_ids)
         self.timings["observe"] += time.perf_counter() - now
         contacts = data.joint_torques, data.body_contact, data.foot_contact
-        return StepResult(self.observations, rewards, terminated | time_outs, time_outs & ~terminated, log, *contacts)
+        return StepResult(
+            self.observations, rewards, terminated | time_outs, time_outs & ~terminated, log, *contacts, weighted
+        )
 
     def _act(self, actions: np.ndarray) -> np.ndarray:
         """Clip the actions, hold them back by each env's latency, write the joint targets; which envs sent a

@@ -26,7 +26,7 @@ from hacl.envs.heading import yaw_angle
 from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.terrains import TERRAINS, terrain_height
 from hacl.errors import HaclError
-from hacl.evaluation import metrics
+from hacl.evaluation import effort, metrics
 from hacl.evaluation.statistics import finite_mean_ci, proportion_ci
 
 Policy = Callable[[dict[str, np.ndarray]], np.ndarray]
@@ -126,10 +126,17 @@ class Trajectory:
     power: np.ndarray
     """Positive mechanical power sum_j max(tau qdot, 0), W."""
     joint_pos: np.ndarray
+    joint_vel: np.ndarray
+    joint_torques: np.ndarray
+    reward_terms: dict[str, np.ndarray]
+    """Per reward term, the weighted reward of each step (``scale x value x dt``)."""
     penalties: dict[str, np.ndarray]
     alive: np.ndarray
     """(steps, envs): the episode has not failed up to and including this step."""
     mass: np.ndarray
+    torque_limits: np.ndarray
+    velocity_limits: np.ndarray
+    """(joints,) the robot's published limits."""
     dt: float
 
 
@@ -154,8 +161,10 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
     env = LocomotionEnv(env_config, make_curriculum("fixed_command", commands=table))
     n, steps = env.num_envs, round(duration_s / env.dt)
     robot, kind = env.robot, env_config.terrain.kinds[0]
-    record: dict[str, list[np.ndarray]] = {k: [] for k in ("lin_vel", "ang_vel", "vel", "yaw", "power", "q", "alive")}
+    names = ("lin_vel", "ang_vel", "vel", "yaw", "power", "q", "qd", "tau", "alive")
+    record: dict[str, list[np.ndarray]] = {k: [] for k in names}
     penalties: dict[str, list[np.ndarray]] = {}
+    reward_terms: dict[str, list[np.ndarray]] = {}
     alive = np.ones(n, dtype=bool)
     mass = np.asarray(env.physics.expand("body_mass")).sum(axis=1)
     for _ in range(steps):
@@ -176,12 +185,16 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
         )
         for name, value in step_penalties.items():
             penalties.setdefault(name, []).append(value)
+        for name, value in result.reward_terms.items():
+            reward_terms.setdefault(name, []).append(value)
         record["yaw"].append(yaw_angle(env.qpos[:, 3:7]))
         record["lin_vel"].append(state.lin_vel)
         record["ang_vel"].append(state.ang_vel)
         record["vel"].append(env.qvel[:, :2].copy())
         record["power"].append(metrics.positive_power(torques, state.joint_vel))
         record["q"].append(state.joint_pos)
+        record["qd"].append(state.joint_vel)
+        record["tau"].append(torques)
         record["alive"].append(alive.copy())
     return Trajectory(
         commands=env.commands.copy(),
@@ -191,15 +204,21 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
         yaw=np.stack(record["yaw"]),
         power=np.stack(record["power"]),
         joint_pos=np.stack(record["q"]),
+        joint_vel=np.stack(record["qd"]),
+        joint_torques=np.stack(record["tau"]),
+        reward_terms={k: np.stack(v) for k, v in reward_terms.items()},
         penalties={k: np.stack(v) for k, v in penalties.items()},
         alive=np.stack(record["alive"]),
         mass=mass,
+        torque_limits=np.asarray(robot.torque_limits),
+        velocity_limits=np.asarray(robot.velocity_limits),
         dt=env.dt,
     )
 
 
 def episode_metrics(traj: Trajectory, steady_from_s: float) -> dict[str, np.ndarray]:
-    """Per-episode metrics (one value per env) over the steady part of each episode."""
+    """Per-episode metrics (one value per env) over the steady part of each episode, and where its reward and
+    torque went (:mod:`hacl.evaluation.effort`)."""
     steps = traj.alive.shape[0]
     window = np.broadcast_to((np.arange(steps) * traj.dt >= steady_from_s)[:, None], traj.alive.shape)
     steady = window & traj.alive
@@ -220,7 +239,9 @@ def episode_metrics(traj: Trajectory, steady_from_s: float) -> dict[str, np.ndar
         "stability": metrics.stability_score(traj.penalties, traj.alive, window),
         "lateral_drift_m": np.where(steady.any(axis=0), np.abs(lateral), np.nan),
         "distance_m": distance,
-    }
+    } | effort.episode_effort(
+        traj.reward_terms, traj.joint_torques, traj.joint_vel, traj.torque_limits, traj.velocity_limits, steady
+    )
 
 
 METRICS = ("success", "vx_achieved", "wz_achieved", "vy_achieved", "cost_of_transport", "stability", "lateral_drift_m")

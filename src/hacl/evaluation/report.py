@@ -9,11 +9,12 @@ from typing import Any
 import numpy as np
 
 from hacl.curricula.base import Curriculum, curriculum_label
-from hacl.evaluation import metrics, plots
+from hacl.evaluation import effort, metrics, plots
 from hacl.evaluation.evaluate import (
     METRICS,
     TRANSFER_CONDITIONS,
     EvalConfig,
+    command_episodes,
     command_label,
     evaluate_policy,
     summarize,
@@ -66,6 +67,9 @@ def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> 
             results[terrain][condition] = summarize(per_episode, config.commands)
             if condition == "nominal":
                 traces[terrain] = trace
+            if terrain == config.terrain_list[0] and condition == "nominal":
+                picks = [command_episodes(per_episode, vx, wz) for vx, _, wz in config.commands]
+                effort_rows = effort.effort_rows(per_episode, picks)
     result = {
         "run": str(run_dir),
         "checkpoint": str(checkpoint),
@@ -78,6 +82,7 @@ def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> 
         "stability_weights": metrics.weights_table(),
         "notes": [COT_NOTE, S_NOTE],
         "results": results,
+        "effort": effort_rows,
     }
     write_json(out / "eval.json", result)
     first = config.terrain_list[0]
@@ -191,6 +196,19 @@ def markdown(result: dict[str, Any]) -> str:
             else:
                 lines.append(f"| {condition} | – | – | – | {100 * sweep:.0f} % |")
         lines.append("")
+    if result.get("effort"):
+        labels = [command_label(r) for r in results[terrains[0]]["nominal"]]
+        lines += [
+            f"## Where the reward and the torque go ({terrains[0]})",
+            "",
+            "Per reward term the mean weighted reward per step (scale x value x dt, as TensorBoard's reward/<term>) "
+            f"over the steady part; per joint kind (four legs) the share of steady steps with the torque at >= "
+            f"{effort.SATURATED:.0%} of its limit or the speed past its limit. Penalties that cost as much as faster "
+            "tracking would add, or a joint at its torque limit, are what hold a command back.",
+            "",
+            *effort.effort_table(labels, result["effort"]),
+            "",
+        ]
     weights = ", ".join(f"{k} {v:g}" for k, v in result["stability_weights"].items())
     lines += [
         "## Plots",

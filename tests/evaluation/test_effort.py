@@ -1,0 +1,68 @@
+"""Where the reward and the torque go: hand-made steps give the shares and means by hand, and eval reports them."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from hacl.evaluation import effort
+from hacl.evaluation.evaluate import EvalConfig
+from hacl.evaluation.report import evaluate_run
+
+LIMITS = np.tile([20.0, 20.0, 30.0], 4)
+SPEEDS = np.tile([30.0, 30.0, 20.0], 4)
+
+
+def test_shares_and_means_count_only_the_steady_steps_of_each_episode():
+    steps, envs = 4, 2
+    torques = np.zeros((steps, envs, 12))
+    torques[:, 0, 1] = 19.5  # env 0: FR thigh at 97.5 % of its limit on every step
+    torques[:, 0, 4] = -19.0  # FL thigh at exactly 95 %: counts, either sign
+    torques[:, 0, 2] = 28.0  # FR calf at 93 %: does not
+    joint_vel = np.zeros((steps, envs, 12))
+    joint_vel[:, 0, 2] = 25.0  # FR calf past its 20 rad/s
+    steady = np.array([[False, False], [True, False], [True, False], [True, False]])  # env 1 never steady
+    rewards = {"tracking_lin_vel": np.array([[9.0, 1], [1, 1], [2, 1], [3, 1]]), "torques": -np.ones((steps, envs))}
+    out = effort.episode_effort(rewards, torques, joint_vel, LIMITS, SPEEDS, steady)
+    assert out["reward/tracking_lin_vel"][0] == pytest.approx(2.0)  # the mean of steps 1-3, not step 0's 9
+    assert out["reward/total"][0] == pytest.approx(1.0)
+    assert out["torque_at_limit/thigh"][0] == pytest.approx(0.5)  # two of the four thighs
+    assert out["torque_at_limit/calf"][0] == 0.0 and out["torque_at_limit/hip"][0] == 0.0
+    assert out["speed_over_limit/calf"][0] == pytest.approx(0.25) and out["speed_over_limit/thigh"][0] == 0.0
+    assert all(math.isnan(v[1]) for v in out.values())  # no steady step: no figure rather than a zero
+
+
+def test_rows_average_a_commands_episodes_and_the_table_puts_the_largest_term_first():
+    per_episode = {
+        "reward/torques": np.array([-0.01, -0.03, np.nan]),
+        "reward/tracking_lin_vel": np.array([0.02, 0.04, 0.5]),
+        "reward/total": np.array([0.01, 0.01, 0.5]),
+        "vx_achieved": np.array([1.0, 2.0, 3.0]),
+    }
+    per_episode |= {f"{p}/{k}": np.zeros(3) for p in ("torque_at_limit", "speed_over_limit") for k in ("hip", "calf")}
+    per_episode |= {"torque_at_limit/thigh": np.array([0.2, 0.4, 1.0]), "speed_over_limit/thigh": np.zeros(3)}
+    rows = effort.effort_rows(per_episode, [np.array([True, True, False]), np.array([False, False, True])])
+    assert rows[0]["reward/torques"] == pytest.approx(-0.02) and rows[0]["torque_at_limit/thigh"] == pytest.approx(0.3)
+    assert math.isnan(rows[1]["reward/torques"]) and "vx_achieved" not in rows[0]
+    table = effort.effort_table(["vx 1", "vx 2"], rows)
+    assert table[0] == "| | vx 1 | vx 2 |"
+    assert table[2].startswith("| tracking_lin_vel | +0.0300 | +0.5000")  # largest magnitude first
+    assert table[3] == "| torques | -0.0200 | – |" and table[4].startswith("| **total** |")
+    assert "| thigh torque >= 95% of limit | 30 % | 100 % |" in table
+
+
+def test_eval_reports_the_reward_terms_the_env_logs_and_the_torque_shares(runs, tmp_path):
+    config = EvalConfig(vx=(1.0,), wz=(1.0,), episodes=2, duration_s=1.0, steady_from_s=0.2)
+    result = evaluate_run(runs[0], config, tmp_path)
+    saved = json.loads((tmp_path / "eval.json").read_text())
+    assert len(saved["effort"]) == len(result["effort"]) == 2
+    for written, returned in zip(saved["effort"], result["effort"], strict=True):
+        assert written == pytest.approx(returned, nan_ok=True)
+    row = saved["effort"][0]
+    terms = {k: v for k, v in row.items() if k.startswith("reward/") and k != "reward/total"}
+    assert "reward/torques" in terms and row["reward/torques"] < 0  # a real run's penalty, not a placeholder
+    assert row["reward/total"] == pytest.approx(sum(terms.values()))
+    assert all(0 <= row[f"torque_at_limit/{kind}"] <= 1 for kind in ("hip", "thigh", "calf"))
+    markdown = (tmp_path / "eval.md").read_text()
+    assert "## Where the reward and the torque go (flat)" in markdown and "| thigh torque >= 95% of limit |" in markdown
