@@ -23,6 +23,9 @@ SATURATED = 0.95
 TOTAL = "total"
 """The row of the reward table with the sum over the terms (the reward PPO sees, before any clipping)."""
 
+SHARES = {"torque_at_limit": f"torque >= {SATURATED:.0%} of limit", "speed_over_limit": "speed over limit"}
+"""The per-joint-kind shares of steady steps, by key prefix, with the label the table gives them."""
+
 
 def episode_effort(
     reward_terms: dict[str, np.ndarray],
@@ -36,19 +39,22 @@ def episode_effort(
     ``torque_at_limit/<kind>`` and ``speed_over_limit/<kind>``. Arrays are (steps, envs[, joints])."""
     out = {f"reward/{name}": metrics.masked_mean(value, steady) for name, value in reward_terms.items()}
     out[f"reward/{TOTAL}"] = metrics.masked_mean(sum(reward_terms.values()), steady)
-    at_limit = np.abs(joint_torques) >= SATURATED * torque_limits
-    over_speed = np.abs(joint_vel) > velocity_limits
+    flags = {
+        "torque_at_limit": np.abs(joint_torques) >= SATURATED * torque_limits,
+        "speed_over_limit": np.abs(joint_vel) > velocity_limits,
+    }
     shape = (*steady.shape, len(LEGS), len(JOINTS_PER_LEG))
-    for k, kind in enumerate(JOINTS_PER_LEG):
-        out[f"torque_at_limit/{kind}"] = metrics.masked_mean(at_limit.reshape(shape)[..., k].mean(axis=-1), steady)
-        out[f"speed_over_limit/{kind}"] = metrics.masked_mean(over_speed.reshape(shape)[..., k].mean(axis=-1), steady)
+    for prefix, flag in flags.items():
+        per_kind = flag.reshape(shape).mean(axis=-2)  # (steps, envs, kinds): the share of the four legs
+        for k, kind in enumerate(JOINTS_PER_LEG):
+            out[f"{prefix}/{kind}"] = metrics.masked_mean(per_kind[..., k], steady)
     return out
 
 
 def effort_rows(per_episode: dict[str, np.ndarray], picks: list[np.ndarray]) -> list[dict[str, float]]:
     """Per command (one boolean episode mask each), the mean of every effort quantity over its episodes that had
     a steady part."""
-    names = [k for k in per_episode if k.split("/")[0] in ("reward", "torque_at_limit", "speed_over_limit")]
+    names = [k for k in per_episode if k.split("/")[0] in ("reward", *SHARES)]
     rows = []
     for pick in picks:
         row = {}
@@ -72,8 +78,7 @@ def effort_table(labels: list[str], rows: list[dict[str, float]]) -> list[str]:
         label = name.removeprefix("reward/")
         cells = " | ".join(_number(r[name]) for r in rows)
         lines.append(f"| {'**total**' if label == TOTAL else label} | {cells} |")
-    shares = {"torque_at_limit": f"torque >= {SATURATED:.0%} of limit", "speed_over_limit": "speed over limit"}
-    for prefix, text in shares.items():
+    for prefix, text in SHARES.items():
         for kind in JOINTS_PER_LEG:
             cells = " | ".join(_share(r[f"{prefix}/{kind}"]) for r in rows)
             lines.append(f"| {kind} {text} | {cells} |")
