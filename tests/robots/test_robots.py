@@ -105,14 +105,18 @@ def test_robot_stands_in_its_default_pose(name):
     assert tilt < 10.0
 
 
+@pytest.mark.parametrize("joint_damping", [None, 0.0])  # the model's, and the Go1 speed recipe's
 @pytest.mark.parametrize("name", NAMES)
-def test_every_env_stands_5s_under_zero_action_with_domain_randomisation(name):
+def test_every_env_stands_5s_under_zero_action_with_domain_randomisation(name, joint_damping):
     """Issue 12: payload, COM offset, friction, restitution, motor and gain factors, latency all drawn (no
     pushes): no env of 64 may end before its 5 s are up (under kp 20 a Mini Cheetah lost 57 of 192)."""
     from hacl.envs.locomotion import LocomotionEnv
 
     n = 64
-    env = LocomotionEnv(EnvConfig(robot=name, num_envs=n, stagger_episodes=False, push_interval_s=0.0, seed=1))
+    config = EnvConfig(
+        robot=name, num_envs=n, stagger_episodes=False, push_interval_s=0.0, seed=1, joint_damping=joint_damping
+    )
+    env = LocomotionEnv(config)
     heaviest = env.parameters[:, COLUMN["added_mass"]].max()
     assert heaviest > 0.8 * 3.0 * ROBOTS[name].total_mass / ROBOTS["go1"].total_mass
     ended = np.zeros(n, dtype=bool)
@@ -177,3 +181,25 @@ def test_a_foreign_mjcf_with_other_joints_is_one_clear_error(tmp_path):
     path.write_text("<mujoco><worldbody>")
     with pytest.raises(HaclError, match="cannot load robot MJCF"):
         build_model(EnvConfig(num_envs=1, robot_xml=path))
+
+
+@pytest.mark.parametrize("joint_damping", [None, 0.0, 0.3])
+def test_joint_damping_replaces_the_models_passive_damping_of_every_leg_joint(joint_damping):
+    """The passive force MuJoCo applies to a spinning thigh is the model's (menagerie's 2 N m s / rad) or the
+    config's; the trunk's free joint stays undamped. This force is not bounded by the motor's torque limit."""
+    model, robot, _ = build_model(EnvConfig(num_envs=1, joint_damping=joint_damping))
+    published = [joint.damping for leg in robot.legs for joint in leg.joints]
+    expected = published if joint_damping is None else [joint_damping] * 12
+    np.testing.assert_allclose(model.dof_damping[6:], expected)
+    np.testing.assert_array_equal(model.dof_damping[:6], 0.0)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    thigh = model.joint("FR_thigh_joint").dofadr[0]
+    data.qvel[thigh] = 10.0
+    mujoco.mj_forward(model, data)
+    assert data.qfrc_damper[thigh] == pytest.approx(-10.0 * expected[1])
+
+
+def test_negative_joint_damping_is_one_clear_error():
+    with pytest.raises(HaclError, match="joint_damping must be >= 0"):
+        EnvConfig(joint_damping=-1.0)

@@ -82,6 +82,11 @@ class EnvConfig:
     """Tilt (rad) beyond which an episode ends (tip-over)."""
     contact_force_threshold: float = 1.0
     """Trunk or thigh touch force (N) that ends an episode."""
+    joint_damping: float | None = None
+    """Passive viscous damping of every leg joint (N m s / rad) in place of the robot model's; the PD's ``kd``
+    acts on top of it either way. None: the model's (menagerie's Go1 and Go2 carry 1-2, set for its kp-100
+    servo without a D term; Isaac Gym setups such as the paper's have none beyond ``kd``). See
+    docs/environment.md."""
     only_positive_rewards: bool | None = None
     """Clip each step's summed reward at 0 (legged_gym's only_positive_rewards): when the penalties outweigh
     what a young policy earns, ending the episode at once is otherwise the best it can do. None: the robot's
@@ -121,6 +126,8 @@ class EnvConfig:
             raise HaclError("push_interval_s and push_velocity must be >= 0")
         if self.heading_gain < 0 or self.heading_correction_limit < 0:
             raise HaclError("heading_gain and heading_correction_limit must be >= 0")
+        if self.joint_damping is not None and self.joint_damping < 0:
+            raise HaclError(f"joint_damping must be >= 0, got {self.joint_damping}")
         if self.history_length < 1:
             raise HaclError(f"history_length must be >= 1, got {self.history_length}")
 

@@ -34,6 +34,10 @@ def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str,
     }[solver.integrator]
     spec.option.iterations = solver.iterations
     spec.option.ls_iterations = solver.ls_iterations
+    if config.joint_damping is not None:
+        for joint in spec.joints:
+            if joint.type == mujoco.mjtJoint.mjJNT_HINGE:
+                joint.damping = [config.joint_damping, *joint.damping[1:]]  # [linear, higher-order terms]
     if not solver.joint_frictionloss:
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
     try:
