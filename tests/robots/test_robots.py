@@ -8,7 +8,7 @@ from hacl.envs.config import EnvConfig
 from hacl.envs.model import build_model
 from hacl.envs.randomization import COLUMN
 from hacl.errors import HaclError
-from hacl.robots import JOINTS_PER_LEG, LEGS, ROBOTS, get_robot
+from hacl.robots import JOINTS_PER_LEG, LEGS, NUM_JOINTS, ROBOTS, get_robot
 from hacl.robots.build import robot_spec
 from hacl.robots.spec import Inertial
 
@@ -189,15 +189,15 @@ def test_joint_damping_replaces_the_models_passive_damping_of_every_leg_joint(jo
     config's; the trunk's free joint stays undamped. This force is not bounded by the motor's torque limit."""
     model, robot, _ = build_model(EnvConfig(num_envs=1, joint_damping=joint_damping))
     published = [joint.damping for leg in robot.legs for joint in leg.joints]
-    expected = published if joint_damping is None else [joint_damping] * 12
+    expected = published if joint_damping is None else [joint_damping] * NUM_JOINTS
     np.testing.assert_allclose(model.dof_damping[6:], expected)
     np.testing.assert_array_equal(model.dof_damping[:6], 0.0)
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
-    thigh = model.joint("FR_thigh_joint").dofadr[0]
-    data.qvel[thigh] = 10.0
+    thigh = model.joint("FR_thigh_joint")
+    data.qvel[thigh.dofadr[0]] = 10.0
     mujoco.mj_forward(model, data)
-    assert data.qfrc_damper[thigh] == pytest.approx(-10.0 * expected[1])
+    assert data.qfrc_damper[thigh.dofadr[0]] == pytest.approx(-10.0 * expected[robot.joint_names.index(thigh.name)])
 
 
 def test_negative_joint_damping_is_one_clear_error():
