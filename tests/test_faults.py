@@ -109,6 +109,8 @@ def test_every_fault_is_one_line_nonzero_and_touches_nothing(finished_run):
         (["eval", str(root / "wrong_type")], "iterations"),
         # 4. nonsense accepted before
         (["train", *TINY, *logs, "--env.action-clip", "-1"], "action_clip"),
+        (["train", *TINY, *logs, "--env.joint-damping", "menagerie"], "--env.joint-damping"),
+        (["train", *TINY, *logs, "--env.joint-damping=-1"], "joint_damping must be a number >= 0"),
         (["play", run, "--vx", "nan"], "is not a command"),
         (["play", run, "--vx", "inf"], "is not a command"),
         (["play", run, "--vx", "1e9"], "is not a command"),

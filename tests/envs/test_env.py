@@ -52,11 +52,9 @@ def test_friction_reaches_the_physics_and_the_privileged_observation():
     env.parameters[:, COLUMN["friction"]] = [0.1, 1.5]
     env._apply_parameters(np.arange(2))
     _level_and_moving(env, np.arange(2), 2.0)
-    start = env.qpos[:, 0].copy()
     for _ in range(10):
         env.step(np.zeros((2, 12)))
-    slid = env.qpos[:, 0] - start
-    assert slid[0] > slid[1] + 0.05  # the low-friction robot slides further
+    assert env.qvel[0, 0] > env.qvel[1, 0] + 0.2  # the low-friction robot keeps more of its 2 m/s (1.8 vs 1.5)
     column = len(env.privileged_names) - len(PRIVILEGED_PARAMETERS) + PRIVILEGED_PARAMETERS.index("friction")
     np.testing.assert_allclose(env.observations["privileged"][:, column], [0.1, 1.5], rtol=1e-6)
     assert env.privileged_names[column] == "friction"
@@ -287,3 +285,6 @@ def test_fields_left_to_the_robot_take_its_values_and_a_config_value_wins():
     assert with_robot_defaults(given, cheetah).only_positive_rewards is False
     assert with_robot_defaults(given, go1).rewards.tracking_progress == 0.5
     assert with_robot_defaults(QUIET, go1).rewards.tracking_progress == 0.0  # the paper's default is no robot's
+    assert with_robot_defaults(left, go1).joint_damping == 0.0  # None: the robot's, the model's for the others
+    assert with_robot_defaults(left, cheetah).joint_damping == "model"
+    assert with_robot_defaults(dataclasses.replace(left, joint_damping="model"), go1).joint_damping == "model"

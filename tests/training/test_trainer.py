@@ -11,7 +11,7 @@ from hacl.curricula.hacl import HACLConfig
 from hacl.envs import EnvConfig
 from hacl.errors import HaclError
 from hacl.training.config import PolicyConfig, StudentConfig, TrainConfig
-from hacl.training.run_folder import load_checkpoint, prepare_run_dir
+from hacl.training.run_folder import CHECKPOINT_FORMAT, config_from_checkpoint, load_checkpoint, prepare_run_dir
 from hacl.training.runs import resume_training, run_training
 from hacl.training.trainer import Trainer
 
@@ -65,6 +65,24 @@ def test_run_folder_checkpoints_report_and_resume(tmp_path):
         run_training(config)
     resume_training(run_dir, iterations=3)
     assert load_checkpoint(run_dir / "checkpoints" / "last.pt")["iteration"] == 3
+
+
+def test_a_format_2_checkpoint_resumes_with_the_models_joint_damping(tmp_path):
+    """Format 2 predates the robot's joint damping: its None (or no key) meant the model's, which it keeps on
+    resuming and writes out by name; a format this version does not know is refused."""
+    run_dir = run_training(dataclasses.replace(SMALL, iterations=2, log_dir=tmp_path, run_name="old"))
+    last = run_dir / "checkpoints" / "last.pt"
+    state = load_checkpoint(last)
+    assert state["format"] == CHECKPOINT_FORMAT and state["config"]["env"]["joint_damping"] is None
+    env = {key: value for key, value in state["config"]["env"].items() if key != "joint_damping"}
+    torch.save(state | {"format": "hacl-checkpoint-2", "config": state["config"] | {"env": env}}, last)
+    assert config_from_checkpoint(load_checkpoint(last)).env.joint_damping == "model"
+    resume_training(run_dir, iterations=3)
+    state = load_checkpoint(last)
+    assert state["format"] == CHECKPOINT_FORMAT and state["config"]["env"]["joint_damping"] == "model"
+    torch.save(state | {"format": "hacl-checkpoint-1"}, last)
+    with pytest.raises(HaclError, match="another hacl version \\(hacl-checkpoint-1"):
+        load_checkpoint(last)
 
 
 def test_a_time_budget_stops_after_the_iteration_that_exceeds_it_and_checkpoints(tmp_path):

@@ -14,6 +14,8 @@ from hacl.envs.terrains import TerrainConfig
 from hacl.errors import HaclError
 from hacl.robots.spec import RobotSpec
 
+MODEL_DAMPING = "model"
+"""``EnvConfig.joint_damping``'s value for the robot model's own joint damping."""
 BACKENDS = ("cpu", "warp")
 """Physics engines behind hacl.envs.physics: mujoco.batch on the CPU, MuJoCo Warp."""
 
@@ -82,11 +84,11 @@ class EnvConfig:
     """Tilt (rad) beyond which an episode ends (tip-over)."""
     contact_force_threshold: float = 1.0
     """Trunk or thigh touch force (N) that ends an episode."""
-    joint_damping: float | None = None
-    """Passive viscous damping of every leg joint (N m s / rad) in place of the robot model's; the PD's ``kd``
-    acts on top of it either way. None: the model's (menagerie's Go1 and Go2 carry 1-2, set for its kp-100
-    servo without a D term; Isaac Gym setups such as the paper's have none beyond ``kd``). See
-    docs/environment.md."""
+    joint_damping: float | Literal["model"] | None = None
+    """Passive viscous damping of every leg joint (N m s / rad), under the PD's ``kd``. None: the robot's
+    (``RobotSpec.joint_damping``: 0 for the Go1, the model's for the others); 'model': the model's as built
+    (menagerie's 1-2 on the Go1 and Go2, set for its servo without a D term; a user MJCF's own); a number
+    replaces every hinge joint's. See docs/environment.md."""
     only_positive_rewards: bool | None = None
     """Clip each step's summed reward at 0 (legged_gym's only_positive_rewards): when the penalties outweigh
     what a young policy earns, ending the episode at once is otherwise the best it can do. None: the robot's
@@ -126,8 +128,9 @@ class EnvConfig:
             raise HaclError("push_interval_s and push_velocity must be >= 0")
         if self.heading_gain < 0 or self.heading_correction_limit < 0:
             raise HaclError("heading_gain and heading_correction_limit must be >= 0")
-        if self.joint_damping is not None and self.joint_damping < 0:
-            raise HaclError(f"joint_damping must be >= 0, got {self.joint_damping}")
+        damping = self.joint_damping
+        if damping not in (None, MODEL_DAMPING) and (not isinstance(damping, int | float) or damping < 0):
+            raise HaclError(f"joint_damping must be a number >= 0, '{MODEL_DAMPING}' or None, got {damping!r}")
         if self.history_length < 1:
             raise HaclError(f"history_length must be >= 1, got {self.history_length}")
 
@@ -141,10 +144,13 @@ class EnvConfig:
 
 
 def with_robot_defaults(config: EnvConfig, robot: RobotSpec) -> EnvConfig:
-    """The config with the fields it leaves to the robot (None) taken from the robot's spec: the reward clip
-    and the progress term's scale, so that one preset serves every robot."""
+    """The config with the fields it leaves to the robot (None) taken from the robot's spec: the reward clip,
+    the progress term's scale and the joint damping, so that one preset serves every robot."""
     clip = robot.only_positive_rewards if config.only_positive_rewards is None else config.only_positive_rewards
     progress = config.rewards.tracking_progress
     progress = robot.tracking_progress if progress is None else progress
     rewards = dataclasses.replace(config.rewards, tracking_progress=progress)
-    return dataclasses.replace(config, only_positive_rewards=clip, rewards=rewards)
+    damping = config.joint_damping
+    if damping is None:
+        damping = MODEL_DAMPING if robot.joint_damping is None else robot.joint_damping
+    return dataclasses.replace(config, only_positive_rewards=clip, rewards=rewards, joint_damping=damping)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import mujoco
 
-from hacl.envs.config import EnvConfig
+from hacl.envs.config import MODEL_DAMPING, EnvConfig, with_robot_defaults
 from hacl.envs.terrains import add_terrains
 from hacl.errors import HaclError
 from hacl.robots import RobotSpec, get_robot
@@ -15,6 +15,7 @@ from hacl.robots.build import add_robot, load_robot_xml
 def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str, str]]:
     """The env's model: robot, terrains and solver options."""
     robot = get_robot(config.robot)
+    config = with_robot_defaults(config, robot)
     if config.robot_xml is not None:
         spec = load_robot_xml(config.robot_xml, robot)
     else:
@@ -34,7 +35,7 @@ def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str,
     }[solver.integrator]
     spec.option.iterations = solver.iterations
     spec.option.ls_iterations = solver.ls_iterations
-    if config.joint_damping is not None:
+    if config.joint_damping != MODEL_DAMPING:
         for joint in spec.joints:
             if joint.type == mujoco.mjtJoint.mjJNT_HINGE:
                 joint.damping = [config.joint_damping, *joint.damping[1:]]  # [linear, higher-order terms]

@@ -6,7 +6,11 @@ where the sources disagree: the pose is the walk-these-ways one (the deep 0 / 0.
 rear thighs sag onto the floor under soft gains); kp 35 rather than the kp 20 of walk-these-ways and
 unitree_rl_gym because under kp 20 the trunk sags to 83 % of the pose's height in MuJoCo; the standing
 height is the geometric trunk height of that pose on flat ground; the collision capsule radii of the
-thigh and calf are this project's primitives (the sources use meshes or several small capsules).
+thigh and calf are this project's primitives (the sources use meshes or several small capsules). The
+joints' damping is transcribed (menagerie's 1 / 2 / 2 N m s / rad, for its kp-100 servo that has no D term)
+but not used by default (``joint_damping=0``): the gains' source, mujoco_playground, replaces it by its Kd,
+as the paper's Isaac Gym PD on the Unitree URDF does, and on top of our kd it held the thighs at their torque
+limit from 6 m/s (docs/results.md, session 16).
 
 Legs as data: the front-right leg is written out, the rear-right one differs by its hip (origin and
 link mirrored front to back, as in the sources), and the left legs are their mirror images. The
@@ -93,6 +97,7 @@ GO1 = RobotSpec(
     action_scale=0.25,
     total_mass=12.743448,
     tracking_progress=1.0,
+    joint_damping=0.0,
     sources=(
         "google-deepmind/mujoco_menagerie/unitree_go1/go1.xml@28ffb48b5c1d",
         "google-deepmind/mujoco_menagerie/unitree_go1/go1.xml@785e57b07f3d",

@@ -149,6 +149,10 @@ class RobotSpec:
     """The progress term's scale where the config leaves it to the robot (``RewardScales.tracking_progress``
     None, as the cpu preset does): 1.0 made a Go1 fast; a Go2 and a Mini Cheetah lost their 10-minute 1 m/s bar
     with it (docs/training.md), so theirs is 0."""
+    joint_damping: float | None = None
+    """The leg joints' passive damping that goes with this robot's PD gains, in place of the model's, where the
+    config leaves it to the robot (``EnvConfig.joint_damping`` None); None: the model's own. The Go1's is 0
+    (its module says why)."""
     balance_inertia: bool = False
     """Compile with balanceinertia (needed where a published inertia breaks the triangle inequality)."""
 

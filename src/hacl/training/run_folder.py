@@ -12,6 +12,7 @@ checkpoint, and a failed save (a full disk) removes its partial file and keeps t
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -19,11 +20,28 @@ import torch
 import yaml
 
 from hacl.curricula.base import build_config, curriculum_from_config
+from hacl.envs.config import MODEL_DAMPING
 from hacl.errors import HaclError
 from hacl.serialization import plain
 from hacl.training.config import TrainConfig
 
-CHECKPOINT_FORMAT = "hacl-checkpoint-2"
+CHECKPOINT_FORMAT = "hacl-checkpoint-3"
+
+
+def _with_the_models_joint_damping(config: dict[str, Any]) -> dict[str, Any]:
+    """A format-2 config: its ``env.joint_damping`` None (or absent) meant the model's damping, which
+    format 3 names 'model' (None became the robot's)."""
+    env = config.get("env", {})
+    if not isinstance(env, dict) or env.get("joint_damping") is not None:
+        return config  # a damaged env is build_config's to name
+    return {**config, "env": {**env, "joint_damping": MODEL_DAMPING}}
+
+
+OLDER_FORMATS: dict[str, Callable[[dict[str, Any]], dict[str, Any]]] = {
+    "hacl-checkpoint-2": _with_the_models_joint_damping,
+}
+"""The formats this version still reads, each with what turns its saved config into this format's, so that
+an older run evaluates and resumes with the physics it was trained with."""
 CHECKPOINTS = "checkpoints"
 LAST = "last.pt"
 CHECKPOINT_KEYS: dict[str, type | tuple[type, ...]] = {
@@ -95,9 +113,10 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
     except Exception:
         raise HaclError(f"{path} is not a readable hacl checkpoint (corrupt, or not a torch file)") from None
     found = state.get("format") if isinstance(state, dict) else None
-    if isinstance(found, str) and found.startswith("hacl-checkpoint-") and found != CHECKPOINT_FORMAT:
-        raise HaclError(f"{path} was written by another hacl version ({found}; this one reads {CHECKPOINT_FORMAT})")
-    if found != CHECKPOINT_FORMAT:
+    readable = (CHECKPOINT_FORMAT, *OLDER_FORMATS)
+    if isinstance(found, str) and found.startswith("hacl-checkpoint-") and found not in readable:
+        raise HaclError(f"{path} was written by another hacl version ({found}; this one reads {', '.join(readable)})")
+    if found not in readable:
         raise HaclError(f"{path} is not a hacl checkpoint")
     for key, kind in CHECKPOINT_KEYS.items():
         if key not in state:
@@ -120,7 +139,8 @@ def restoring(path: Path):
 
 def config_from_checkpoint(state: dict[str, Any], path: Path | None = None) -> TrainConfig:
     """The TrainConfig a checkpoint was trained with (one line if it is not a valid one, or names another robot)."""
-    config = build_config(TrainConfig, state["config"], f"the config in {path or 'the checkpoint'}")
+    saved = OLDER_FORMATS.get(state["format"], lambda config: config)(state["config"])
+    config = build_config(TrainConfig, saved, f"the config in {path or 'the checkpoint'}")
     if config.env.robot != state["robot"]:
         raise HaclError(f"{path or 'the checkpoint'} says robot '{state['robot']}' but its config '{config.env.robot}'")
     return config
