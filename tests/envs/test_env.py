@@ -77,6 +77,15 @@ def test_a_restitution_above_one_is_refused():
         RandomizationConfig(restitution=(0.0, 2.0))
 
 
+@pytest.mark.parametrize("damping", [True, -0.1, float("nan"), float("inf"), "menagerie"])
+def test_a_joint_damping_that_is_no_number_at_least_zero_is_refused(damping):
+    """A bool is refused, not read as 1.0 N m s/rad; NaN and inf would poison every joint's passive force."""
+    from hacl.errors import HaclError
+
+    with pytest.raises(HaclError, match="joint_damping must be a number >= 0"):
+        dataclasses.replace(QUIET, joint_damping=damping)
+
+
 def test_the_payload_range_scales_with_the_robots_mass_unless_absolute():
     """The anchors' -1 .. 3 kg is for the Go1; a robot of half its mass draws -0.5 .. 1.5 kg."""
     half = GO1_MASS / 2

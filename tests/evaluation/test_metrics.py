@@ -6,7 +6,7 @@ import pytest
 from hacl.envs import EnvConfig
 from hacl.envs.randomization import RandomizationConfig
 from hacl.evaluation import metrics
-from hacl.evaluation.evaluate import EvalConfig, evaluate_policy
+from hacl.evaluation.evaluate import EvalConfig, evaluate_policy, summarize
 from hacl.evaluation.statistics import proportion_ci
 
 EVAL = EvalConfig(vx=(1.0,), wz=(), episodes=4, duration_s=3.0, steady_from_s=1.0)
@@ -61,6 +61,15 @@ def test_a_standing_policy_stands_still_and_succeeds():
     per_episode, _ = evaluate_policy(_zeros, NOMINAL, EVAL)
     assert per_episode["success"].mean() == 1.0
     assert np.all(np.abs(per_episode["vx_achieved"]) < 0.1)
+
+
+def test_standing_asked_for_twice_is_one_row_of_its_own_episodes():
+    """vx 0 and wz 0 are the same command: one table row of ``episodes`` episodes, not two rows of twice as many."""
+    config = EvalConfig(vx=(0.0, 1.0), wz=(0.0,), episodes=2, duration_s=1.0, steady_from_s=0.5)
+    np.testing.assert_array_equal(config.commands, [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    per_episode, _ = evaluate_policy(_zeros, NOMINAL, config)
+    rows = summarize(per_episode, config.commands)
+    assert [(row["vx_command"], row["episodes"]) for row in rows] == [(0.0, 2), (1.0, 2)]
 
 
 def test_a_scripted_fall_is_a_failure_and_a_random_policy_is_less_stable():

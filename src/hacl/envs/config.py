@@ -129,7 +129,7 @@ class EnvConfig:
         if self.heading_gain < 0 or self.heading_correction_limit < 0:
             raise HaclError("heading_gain and heading_correction_limit must be >= 0")
         damping = self.joint_damping
-        if damping not in (None, MODEL_DAMPING) and (not isinstance(damping, int | float) or damping < 0):
+        if damping not in (None, MODEL_DAMPING) and not _is_nonnegative_number(damping):
             raise HaclError(f"joint_damping must be a number >= 0, '{MODEL_DAMPING}' or None, got {damping!r}")
         if self.history_length < 1:
             raise HaclError(f"history_length must be >= 1, got {self.history_length}")
@@ -141,6 +141,11 @@ class EnvConfig:
     @property
     def max_episode_steps(self) -> int:
         return round(self.episode_length_s / self.control_dt)
+
+
+def _is_nonnegative_number(value: object) -> bool:
+    """A finite int or float >= 0; a bool is not a number here (``True`` would pass as 1.0)."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value >= 0
 
 
 def with_robot_defaults(config: EnvConfig, robot: RobotSpec) -> EnvConfig:

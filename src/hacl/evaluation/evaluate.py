@@ -109,8 +109,9 @@ class EvalConfig:
 
     @property
     def commands(self) -> np.ndarray:
+        """The sweep's commands, each once: vx 0 and wz 0 are both standing, one row of ``episodes`` episodes."""
         rows = [(v, 0.0, 0.0) for v in self.vx] + [(0.0, 0.0, w) for w in self.wz]
-        return np.asarray(rows, dtype=np.float64)
+        return np.asarray(list(dict.fromkeys(rows)), dtype=np.float64)
 
 
 @dataclass
