@@ -11,6 +11,7 @@ env-steps/s / raw control steps/s is the share of MuJoCo's own speed that traini
 
     python benchmarks/train_throughput.py            # the figures recorded in docs/results.md
     python benchmarks/train_throughput.py --quick    # 64 envs, a smoke run
+    python benchmarks/train_throughput.py --precisions fp32   # skip bf16 (slow where the CPU emulates it)
     python benchmarks/train_throughput.py --backend warp --device cuda --envs 1024 4096 8192   # on a GPU
 """
 
@@ -73,6 +74,13 @@ def main() -> None:
     parser.add_argument("--device", default="cpu", help="where PPO and the student train (cpu, cuda)")
     parser.add_argument("--envs", type=int, nargs="+", default=None, help="env counts (default: the preset's)")
     parser.add_argument("--quick", action="store_true")
+    parser.add_argument(
+        "--precisions",
+        nargs="+",
+        choices=("fp32", "bf16"),
+        default=("fp32", "bf16"),
+        help="update precisions to time (bf16 takes ~10x longer on a CPU that emulates it)",
+    )
     args = parser.parse_args()
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads; Go1, flat, DR on, hacl (gru)")
     print(f"physics: {args.backend} backend; PPO and student on {args.device}")
@@ -81,7 +89,7 @@ def main() -> None:
         "curriculum | policy inference | PPO update | student | other |"
     )
     print("| --- " * 14 + "|")
-    runs = (("default", "fp32"), ("default", "bf16"), ("cpu", "fp32"), ("cpu", "bf16"))
+    runs = itertools.product(("default", "cpu"), args.precisions)
     for (preset, precision), num_envs in itertools.product(runs, args.envs or [None]):
         config = dataclasses.replace(
             apply_preset(TrainConfig(), preset), update_precision=precision, device=args.device

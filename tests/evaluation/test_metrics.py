@@ -47,6 +47,22 @@ def test_cost_of_transport_and_stability_equal_a_hand_computation():
     assert np.all((score >= 0) & (score <= 1))
 
 
+def test_a_failure_is_named_by_the_body_that_touched_and_then_by_the_other_terminations():
+    names = ("fell", "tipped", "nan_actions", "blown_up")
+    ended = {name: np.zeros(6, bool) for name in names}
+    ended["fell"][:4] = True
+    ended["tipped"][[0, 4]] = True
+    ended["blown_up"][5] = True
+    contact = np.zeros((6, 5))  # trunk, FR, FL, RR, RL thighs
+    contact[0, 0] = contact[1, 2] = contact[2, 4] = 50.0
+    contact[3, [1, 3]] = 50.0  # a front and a rear thigh: the front one names it
+    contact[4, 0] = 0.05  # under the threshold: not a touch
+    causes = metrics.failure_causes(ended, contact, threshold=1.0)
+    named = [metrics.FAILURE_CAUSES[c] if c >= 0 else None for c in causes]
+    assert named == ["trunk", "front thigh", "rear thigh", "front thigh", "tipped", "blown_up"]
+    assert metrics.failure_causes({n: np.zeros(2, bool) for n in names}, np.zeros((2, 5)), 1.0).tolist() == [-1, -1]
+
+
 def test_wilson_interval():
     low, high = proportion_ci(8, 10)
     assert 0.44 < low < 0.5 and 0.94 < high < 0.97  # the textbook values 0.490, 0.943
@@ -80,6 +96,8 @@ def test_a_scripted_fall_is_a_failure_and_a_random_policy_is_less_stable():
 
     fallen, _ = evaluate_policy(fold, NOMINAL, EVAL)
     assert fallen["success"].mean() == 0.0
+    named = sum(fallen[f"failed/{cause}"] for cause in metrics.FAILURE_CAUSES)
+    np.testing.assert_array_equal(named, 1.0)  # every failed episode has exactly one cause
     assert np.all(fallen["stability"] < 0.05)  # a fall costs the rest of the episode (scored, not dropped)
     standing, _ = evaluate_policy(_zeros, NOMINAL, EVAL)
     rng = np.random.default_rng(0)

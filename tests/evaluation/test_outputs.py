@@ -13,6 +13,7 @@ import torch
 from hacl.errors import HaclError
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.export import export_run
+from hacl.evaluation.metrics import FAILURE_CAUSES
 from hacl.evaluation.report import evaluate_run, evaluate_runs
 from hacl.evaluation.video import PlayConfig, play
 from hacl.training.policies import load_policies
@@ -41,6 +42,10 @@ def test_eval_writes_tables_and_plots_from_the_logged_data(runs, tmp_path):
     assert saved["stability_weights"]["orientation"] > 0 and results[0]["iteration"] == 3
     markdown = (out / "eval.md").read_text()
     assert "## Terrains" in markdown and "## Sim-to-sim transfer" in markdown
+    for row in saved["results"]["flat"]["nominal"]:  # each failed episode is counted under one cause
+        failed = sum(row[f"failed/{cause}"] for cause in FAILURE_CAUSES)
+        assert failed == round(row["episodes"] * (1 - row["success"])), row
+    assert "| failed by |" in markdown
     history = load_checkpoint(runs[0] / "checkpoints" / "last.pt")["history"]
     with (out / "range_expansion.csv").open() as f:
         rows = list(csv.DictReader(f))

@@ -56,6 +56,8 @@ class StepResult:
     """(n, 4) bool: each foot on the ground."""
     reward_terms: dict[str, np.ndarray]
     """Per switched-on reward term, its weighted reward (``scale x value x dt``) of each env."""
+    terminations: dict[str, np.ndarray]
+    """Per termination term (fell, tipped, nan_actions, blown_up), (n,) bool: whether it ended the env this step."""
 
 
 class LocomotionEnv:
@@ -245,7 +247,7 @@ class LocomotionEnv:
         self.timings["observe"] += time.perf_counter() - now
         contacts = data.joint_torques, data.body_contact, data.foot_contact
         return StepResult(
-            self.observations, rewards, terminated | time_outs, time_outs & ~terminated, log, *contacts, weighted
+            self.observations, rewards, terminated | time_outs, time_outs & ~terminated, log, *contacts, weighted, ended
         )
 
     def _act(self, actions: np.ndarray) -> np.ndarray:

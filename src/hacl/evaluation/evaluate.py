@@ -134,6 +134,8 @@ class Trajectory:
     penalties: dict[str, np.ndarray]
     alive: np.ndarray
     """(steps, envs): the episode has not failed up to and including this step."""
+    failure: np.ndarray
+    """(envs,) what ended each failed episode, an index into ``metrics.FAILURE_CAUSES`` (-1: it did not fail)."""
     mass: np.ndarray
     torque_limits: np.ndarray
     velocity_limits: np.ndarray
@@ -167,10 +169,14 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
     penalties: dict[str, list[np.ndarray]] = {}
     reward_terms: dict[str, list[np.ndarray]] = {}
     alive = np.ones(n, dtype=bool)
+    failure = np.full(n, -1)
     mass = np.asarray(env.physics.expand("body_mass")).sum(axis=1)
     for _ in range(steps):
         result = env.step(policy(env.observations))
-        alive &= ~(result.dones & ~result.time_outs)
+        failed_now = alive & result.dones & ~result.time_outs
+        causes = metrics.failure_causes(result.terminations, result.body_contact, env_config.contact_force_threshold)
+        failure[failed_now] = causes[failed_now]
+        alive &= ~failed_now
         state, torques, contacts = env.state, result.joint_torques, result.body_contact
         height = env.qpos[:, 2] - terrain_height(kind, env.qpos[:, :2], env_config.terrain)
         step_penalties = metrics.stability_penalties(
@@ -210,6 +216,7 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
         reward_terms={k: np.stack(v) for k, v in reward_terms.items()},
         penalties={k: np.stack(v) for k, v in penalties.items()},
         alive=np.stack(record["alive"]),
+        failure=failure,
         mass=mass,
         torque_limits=np.asarray(robot.torque_limits),
         velocity_limits=np.asarray(robot.velocity_limits),
@@ -229,6 +236,7 @@ def episode_metrics(traj: Trajectory, steady_from_s: float) -> dict[str, np.ndar
     first = np.argmax(steady, axis=0)
     heading = traj.yaw[first, np.arange(traj.yaw.shape[1])]
     lateral = -np.sin(heading) * displacement[:, 0] + np.cos(heading) * displacement[:, 1]
+    failed = {f"failed/{name}": (traj.failure == i).astype(np.float64) for i, name in enumerate(metrics.FAILURE_CAUSES)}
     return {
         "vx_command": traj.commands[:, 0],
         "wz_command": traj.commands[:, 2],
@@ -240,6 +248,7 @@ def episode_metrics(traj: Trajectory, steady_from_s: float) -> dict[str, np.ndar
         "stability": metrics.stability_score(traj.penalties, traj.alive, window),
         "lateral_drift_m": np.where(steady.any(axis=0), np.abs(lateral), np.nan),
         "distance_m": distance,
+        **failed,
     } | effort.episode_effort(
         traj.reward_terms, traj.joint_torques, traj.joint_vel, traj.torque_limits, traj.velocity_limits, steady
     )
@@ -266,7 +275,8 @@ def command_label(row: dict[str, float]) -> str:
 
 
 def summarize(per_episode: dict[str, np.ndarray], commands: np.ndarray) -> list[dict[str, float]]:
-    """One row per command: mean and 95 % CI of each metric over its episodes (success: Wilson interval)."""
+    """One row per command: mean and 95 % CI of each metric over its episodes (success: Wilson interval), and how
+    many of its episodes each cause of failure ended."""
     rows = []
     for vx, _, wz in commands:
         pick = command_episodes(per_episode, vx, wz)
@@ -279,6 +289,7 @@ def summarize(per_episode: dict[str, np.ndarray], commands: np.ndarray) -> list[
                 continue
             mean, half, n = finite_mean_ci(values)
             row |= {name: mean, f"{name}_ci": half, f"{name}_n": n}
+        row |= {f"failed/{c}": float(per_episode[f"failed/{c}"][pick].sum()) for c in metrics.FAILURE_CAUSES}
         rows.append(row)
     return rows
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hacl.envs import rewards as terms
+from hacl.robots import LEGS
 
 GRAVITY = 9.81
 
@@ -123,3 +124,26 @@ def masked_mean(values: np.ndarray, mask: np.ndarray) -> np.ndarray:
 def weights_table(weights: StabilityWeights = StabilityWeights()) -> dict[str, float]:
     """The weights as plain data, written beside every S."""
     return dataclasses.asdict(weights)
+
+
+FAILURE_CAUSES = ("trunk", "front thigh", "rear thigh", "tipped", "nan_actions", "blown_up")
+"""What ended a failed episode, in the order a step that ends for several reasons is named by."""
+
+
+def failure_causes(terminations: dict[str, np.ndarray], body_contact: np.ndarray, threshold: float) -> np.ndarray:
+    """(n,) index into FAILURE_CAUSES of what ended each env this step (-1: nothing did). A fall (``fell``) is
+    named by the body that touched: the trunk, a front thigh or a rear thigh (``body_contact``: trunk, then the
+    thighs in ``LEGS`` order), which tells a sagging rear from a nose-dive."""
+    touched = body_contact > threshold
+    front = np.array([leg.startswith("F") for leg in LEGS])
+    fell = terminations["fell"]
+    named = (
+        fell & touched[:, 0],
+        fell & touched[:, 1:][:, front].any(axis=1),
+        fell & touched[:, 1:][:, ~front].any(axis=1),
+        terminations["tipped"],
+        terminations["nan_actions"],
+        terminations["blown_up"],
+    )
+    stacked = np.stack(named)
+    return np.where(stacked.any(axis=0), np.argmax(stacked, axis=0), -1)

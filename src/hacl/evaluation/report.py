@@ -117,12 +117,20 @@ def _success(row: dict[str, float]) -> str:
     return f"{100 * row['success']:.0f} % [{100 * row['success_ci_low']:.0f}, {100 * row['success_ci_high']:.0f}]"
 
 
+def _failures(row: dict[str, float]) -> str:
+    """What ended a command's failed episodes, e.g. "rear thigh 6, tipped 1" ("–" where none failed)."""
+    counts = [(cause, int(row.get(f"failed/{cause}", 0))) for cause in metrics.FAILURE_CAUSES]
+    return ", ".join(f"{cause} {count}" for cause, count in counts if count) or "–"
+
+
 def command_table(rows: list[dict[str, float]], aggregated: bool = False) -> list[str]:
-    """One row per command; over episodes (success with its Wilson interval) or, aggregated, over runs."""
+    """One row per command; over episodes (success with its Wilson interval, and what ended the failed ones) or,
+    aggregated, over runs."""
     middle = "success" if aggregated else "episodes | success [95 % CI]"
+    failed = "" if aggregated else " failed by |"
     lines = [
-        f"| command | {middle} | achieved vx (m/s) | achieved wz (rad/s) | CoT | S | drift (m) |",
-        "| --- |" + " --- |" * (6 if aggregated else 7),
+        f"| command | {middle} | achieved vx (m/s) | achieved wz (rad/s) | CoT | S | drift (m) |{failed}",
+        "| --- |" + " --- |" * (6 if aggregated else 8),
     ]
     for r in rows:
         command = command_label(r)
@@ -130,6 +138,7 @@ def command_table(rows: list[dict[str, float]], aggregated: bool = False) -> lis
         lines.append(
             f"| {command} | {success} | {_cell(r, 'vx_achieved')} | {_cell(r, 'wz_achieved')} "
             f"| {_cell(r, 'cost_of_transport')} | {_cell(r, 'stability', 3)} | {_cell(r, 'lateral_drift_m')} |"
+            + ("" if aggregated else f" {_failures(r)} |")
         )
     return lines
 
