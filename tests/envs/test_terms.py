@@ -48,3 +48,18 @@ def test_the_step_result_carries_torques_and_contacts_and_terminations_are_logge
     assert result.foot_contact.all() and not result.dones.any()  # standing: every foot down
     for name in (*(t.name for t in terms.TERMINATION_TERMS), "nan_actions", "blown_up", "time_outs"):
         assert f"env/{name}" in result.log
+    assert set(result.terminations) == {*(t.name for t in terms.TERMINATION_TERMS), "nan_actions", "blown_up"}
+    assert not any(ended.any() for ended in result.terminations.values())
+
+
+def test_a_thigh_on_the_ground_ends_an_episode_unless_only_the_trunk_is_to():
+    env = LocomotionEnv(QUIET)
+    env.step(np.zeros((3, 12)))
+    contact = np.zeros((3, 5))
+    contact[0, 0] = contact[1, 4] = 20.0  # env 0: the trunk; env 1: the rear-left thigh; env 2: nothing
+    data = dataclasses.replace(env._measure(), body_contact=contact)
+    assert terms.terminations(data, QUIET)["fell"].tolist() == [True, True, False]
+    trunk_only = dataclasses.replace(QUIET, thighs_end_episodes=False)
+    assert terms.terminations(data, trunk_only)["fell"].tolist() == [True, False, False]
+    weighted = terms.weighted_rewards(terms.reward_values(data, trunk_only.rewards), trunk_only.rewards, env.dt)
+    assert weighted["collision"][1] < 0  # the thigh still pays its collision penalty

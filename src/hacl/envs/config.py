@@ -84,6 +84,10 @@ class EnvConfig:
     """Tilt (rad) beyond which an episode ends (tip-over)."""
     contact_force_threshold: float = 1.0
     """Trunk or thigh touch force (N) that ends an episode."""
+    thighs_end_episodes: bool = True
+    """A thigh on the ground ends a training episode, as it fails an evaluation one. False: only the trunk
+    does (legged_gym's ``terminate_after_contacts_on = ["base"]``) and thigh contacts pay the collision penalty;
+    evaluation still fails them (hacl.evaluation.evaluate.eval_env_config)."""
     joint_damping: float | Literal["model"] | None = None
     """Passive viscous damping of every leg joint (N m s / rad), under the PD's ``kd``. None: the robot's
     (``RobotSpec.joint_damping``: 0 for the Go1, the model's for the others); 'model': the model's as built

@@ -84,8 +84,14 @@ REWARD_TERMS = (
     ),
 )
 
+
+def ending_contacts(data: StepData, config: EnvConfig) -> np.ndarray:
+    """The body-contact columns whose touch ends an episode: trunk and thighs, or the trunk alone."""
+    return data.body_contact if config.thighs_end_episodes else data.body_contact[:, :1]
+
+
 TERMINATION_TERMS = (
-    TerminationTerm("fell", lambda d, c: np.any(d.body_contact > c.contact_force_threshold, axis=1)),
+    TerminationTerm("fell", lambda d, c: np.any(ending_contacts(d, c) > c.contact_force_threshold, axis=1)),
     TerminationTerm("tipped", lambda d, c: d.state.gravity[:, 2] > -np.cos(c.max_tilt)),
 )
 

@@ -150,6 +150,7 @@ def eval_env_config(base: EnvConfig, num_envs: int, terrain: str, seed: int, dur
         num_envs=num_envs,
         seed=seed,
         stagger_episodes=False,
+        thighs_end_episodes=True,  # the success definition, whatever the run trained with
         push_interval_s=0.0,
         command_resample_s=None,
         episode_length_s=duration_s + 1.0,
