@@ -78,6 +78,13 @@ def test_a_reverse_limit_floors_the_box_and_its_backward_frontier():
     # Past the floor only the forward edge is a vx frontier: a backward success must not grow the box.
     assert set(grid.cell_index[grid.frontier_masks(a)[0]][:, 0]) == {3}
     np.testing.assert_allclose(grid.clip(np.array([[-3.0, 0.0, 3.0]])), [[-0.5, 0.0, 1.0]])
+    # A box that reaches its floor exactly cannot grow backward either: its backward edge is no frontier.
+    at_floor = CommandGrid(GridConfig(**{**SMALL.__dict__, "reverse_vx_limit": 1.0}))
+    a = np.array([1.0, 0.5, 0.5])
+    assert set(at_floor.cell_index[at_floor.active_mask(a)][:, 0]) == {1, 2}
+    assert set(at_floor.cell_index[at_floor.frontier_masks(a)[0]][:, 0]) == {2}
+    unfloored = CommandGrid(SMALL)
+    assert set(unfloored.cell_index[unfloored.frontier_masks(a)[0]][:, 0]) == {1, 2}
     with pytest.raises(HaclError, match="reverse_vx_limit must lie in"):
         GridConfig(reverse_vx_limit=8.0)
 

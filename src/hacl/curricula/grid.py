@@ -106,8 +106,10 @@ class CommandGrid:
         (half-widths), only those that also meet ``(-core, core)`` on the two other axes."""
         a = np.asarray(half_width)
         active = self.active_mask(a)
-        low_side_grows = -a >= self.floor  # a floored side is no frontier once the box passed the floor
         tol = EDGE_TOLERANCE
+        # a floored side is no frontier once the box reaches its floor: it cannot grow further, so a success there
+        # (a Go1 walks backward long before forward) must not grow the axis
+        low_side_grows = -a > self.floor + tol
         on_edge = (self.cell_high >= a - tol) | ((self.cell_low <= -a + tol) & low_side_grows)  # (N, 3)
         masks = on_edge & active[:, None]
         if core is not None:
