@@ -73,6 +73,10 @@ class HACLConfig:
     frontier_floor: float = 0.5
     """Leaky rule: an open frontier cell (where eq. 10 judges) is drawn at least this fraction as often as
     under uniform sampling of the box, whatever its predicted return."""
+    uniform_share: float = 0.0
+    """Leaky rule: this share of the draws is uniform over the active box (epsilon-greedy), the rest follows
+    the ranking, so that cells the policy cannot yet track are still trained on: a Go1 that walks backward
+    first had its ranking put 33-69 % of the draws on calm backward commands and 2-5 % on calm forward ones."""
     axis_frontier_share: float = 0.1
     """Leaky rule: each growing axis's frontier cells together get at least this share of the draws (spread
     over them by volume), so that an axis whose frontier is a thin slice of a wide box (vx once wz has grown)
@@ -115,6 +119,8 @@ class HACLConfig:
                 f"hacl.leak must lie in (0, 1] and hacl.frontier_floor in [0, 1], "
                 f"got {self.leak} and {self.frontier_floor}"
             )
+        if not 0.0 <= self.uniform_share <= 1.0:
+            raise HaclError(f"hacl.uniform_share must lie in [0, 1], got {self.uniform_share}")
         if not 0.0 <= self.axis_frontier_share <= 1.0 / 3.0:
             raise HaclError(f"hacl.axis_frontier_share must lie in [0, 1/3], got {self.axis_frontier_share}")
         if not 0.0 <= self.initial_weight <= 1.0:
@@ -210,9 +216,10 @@ class HAGreedy:
         cfg = self.config
         if cfg.weight_rule != "leaky":
             return normalise(self.weights, volume, cfg.eps)
-        p = normalise(self._ranked(volume > 0), volume)
+        uniform = volume / volume.sum()
+        p = (1.0 - cfg.uniform_share) * normalise(self._ranked(volume > 0), volume) + cfg.uniform_share * uniform
         frontier = axis_frontiers.any(axis=0)
-        floor = cfg.frontier_floor * volume / volume.sum()
+        floor = cfg.frontier_floor * uniform
         for cells in axis_frontiers:
             if cells.any():
                 floor = np.where(
