@@ -6,6 +6,7 @@ import pytest
 
 from hacl.curricula import make_curriculum
 from hacl.curricula.grid import GridConfig
+from hacl.errors import HaclError
 
 SMALL = GridConfig(limits=(2.0, 1.0, 1.0), bins=(4, 2, 2), initial=(0.5, 0.5, 0.5))
 NO_EXPANSION = {"min_episodes": 10**9}
@@ -121,6 +122,7 @@ def test_leaky_rule_temperature_and_frontier_floor_by_hand():
         ranking="absolute",
         temperature=0.25,
         frontier_floor=0.5,
+        uniform_share=0.0,
         eps=1e-3,
         expansion=NO_EXPANSION,
     )
@@ -146,6 +148,32 @@ def test_leaky_rule_temperature_and_frontier_floor_by_hand():
     np.testing.assert_allclose(c.probabilities(), expected)
 
 
+def test_uniform_share_mixes_the_ranking_with_uniform_draws_over_the_box():
+    """pi = (1 - e) pi_ranked + e uniform-by-volume (no frontier floor here), so a cell the ranking starves
+    still gets at least e of its uniform share."""
+    grid = GridConfig(limits=(2.0, 1.0, 1.0), bins=(8, 2, 2), initial=(1.0, 1.0, 1.0))
+    probabilities = {}
+    for share in (0.0, 0.4):
+        c = make_curriculum(
+            "hacl",
+            grid=grid,
+            alpha=1.0,
+            uniform_share=share,
+            frontier_floor=0.0,
+            axis_frontier_share=0.0,
+            expansion=NO_EXPANSION,
+        )
+        _with_fixed_scores(c, _scores(c.grid.num_bins))
+        c.update([int(np.flatnonzero(c.active)[0])], [0.5], [0.5])
+        probabilities[share] = c.probabilities()
+    uniform = c.volume() / c.volume().sum()
+    np.testing.assert_allclose(probabilities[0.4], 0.6 * probabilities[0.0] + 0.4 * uniform)
+    starved = c.active & (probabilities[0.0] < 0.4 * uniform)
+    assert starved.any() and np.all(probabilities[0.4][starved] >= 0.4 * uniform[starved])
+    with pytest.raises(HaclError, match="uniform_share"):
+        make_curriculum("hacl", grid=grid, uniform_share=1.5)
+
+
 def test_spread_ranking_by_hand_and_invariant_to_the_level_of_the_returns():
     """pi ∝ exp(z / T) over the active cells: the same shape whether every bin is predicted 0.9 +- 0.05 or
     0.5 +- 0.05 (what keeps pi_meta shaped once the whole box is tracked)."""
@@ -156,6 +184,7 @@ def test_spread_ranking_by_hand_and_invariant_to_the_level_of_the_returns():
             "hacl",
             grid=grid,
             spread_temperature=0.5,
+            uniform_share=0.0,
             frontier_floor=0.0,
             axis_frontier_share=0.0,
             expansion=NO_EXPANSION,

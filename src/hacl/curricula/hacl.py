@@ -73,10 +73,11 @@ class HACLConfig:
     frontier_floor: float = 0.5
     """Leaky rule: an open frontier cell (where eq. 10 judges) is drawn at least this fraction as often as
     under uniform sampling of the box, whatever its predicted return."""
-    uniform_share: float = 0.0
+    uniform_share: float = 0.5
     """Leaky rule: this share of the draws is uniform over the active box (epsilon-greedy), the rest follows
-    the ranking, so that cells the policy cannot yet track are still trained on: a Go1 that walks backward
-    first had its ranking put 33-69 % of the draws on calm backward commands and 2-5 % on calm forward ones."""
+    the ranking, so that cells the policy cannot yet track are still trained on. Without it (0) a Go1 that
+    walks backward first had its ranking put 33-69 % of the draws on calm backward commands and 2-5 % on calm
+    forward ones, and tracked 1 m/s forward after 521 iterations; 0.5: after 196 (docs/curricula.md)."""
     axis_frontier_share: float = 0.1
     """Leaky rule: each growing axis's frontier cells together get at least this share of the draws (spread
     over them by volume), so that an axis whose frontier is a thin slice of a wide box (vx once wz has grown)
