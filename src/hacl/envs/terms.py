@@ -18,6 +18,10 @@ from hacl.envs.config import EnvConfig
 from hacl.envs.observations import RobotState
 from hacl.envs.rewards import RewardScales
 
+TRUNK_CONTACT = 0
+"""The trunk's column of ``body_contact``; the four thighs follow it in ``LEGS`` order (``THIGH_CONTACTS``)."""
+THIGH_CONTACTS = slice(1, None)
+
 CURRICULUM_TERMS = ("tracking_lin_vel", "tracking_ang_vel")
 """The terms the curriculum is fed (r_lin, r_ang), computed whatever their scale."""
 
@@ -87,7 +91,7 @@ REWARD_TERMS = (
 
 def ending_contacts(data: StepData, config: EnvConfig) -> np.ndarray:
     """The body-contact columns whose touch ends an episode: trunk and thighs, or the trunk alone."""
-    return data.body_contact if config.thighs_end_episodes else data.body_contact[:, :1]
+    return data.body_contact if config.thighs_end_episodes else data.body_contact[:, [TRUNK_CONTACT]]
 
 
 TERMINATION_TERMS = (

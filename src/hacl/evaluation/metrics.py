@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hacl.envs import rewards as terms
+from hacl.envs.terms import THIGH_CONTACTS, TRUNK_CONTACT
 from hacl.robots import LEGS
 
 GRAVITY = 9.81
@@ -138,9 +139,9 @@ def failure_causes(terminations: dict[str, np.ndarray], body_contact: np.ndarray
     front = np.array([leg.startswith("F") for leg in LEGS])
     fell = terminations["fell"]
     named = (
-        fell & touched[:, 0],
-        fell & touched[:, 1:][:, front].any(axis=1),
-        fell & touched[:, 1:][:, ~front].any(axis=1),
+        fell & touched[:, TRUNK_CONTACT],
+        fell & touched[:, THIGH_CONTACTS][:, front].any(axis=1),
+        fell & touched[:, THIGH_CONTACTS][:, ~front].any(axis=1),
         terminations["tipped"],
         terminations["nan_actions"],
         terminations["blown_up"],
