@@ -27,7 +27,7 @@ from hacl.envs import terms
 from hacl.envs.config import EnvConfig, with_robot_defaults
 from hacl.envs.episodes import curriculum_signal, episode_log
 from hacl.envs.heading import heading_correction, wrap_angle, yaw_angle
-from hacl.envs.model import build_model
+from hacl.envs.model import build_model, leg_dofs
 from hacl.envs.physics import make_physics
 from hacl.envs.randomization import COLUMN, COM_OFFSET, PRIVILEGED_PARAMETERS, sample_parameters
 from hacl.envs.terrain_layout import TerrainLayout
@@ -99,6 +99,8 @@ class LocomotionEnv:
         self.body_ipos = self.physics.expand("body_ipos")
         self.gainprm = self.physics.expand("actuator_gainprm")
         self.biasprm = self.physics.expand("actuator_biasprm")
+        self.dof_damping = self.physics.expand("dof_damping")  # no set_const input: writable at any step
+        self.leg_dofs = leg_dofs(model)
 
         self.terrain = TerrainLayout(model, terrain_geoms, self.physics.expand("geom_pos"), config.terrain)
         self.physics.set_const()

@@ -4,6 +4,7 @@ terrains, and the solver options of :class:`hacl.envs.config.SolverConfig`."""
 from __future__ import annotations
 
 import mujoco
+import numpy as np
 
 from hacl.envs.config import MODEL_DAMPING, EnvConfig, with_robot_defaults
 from hacl.envs.terrains import add_terrains
@@ -16,11 +17,7 @@ def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str,
     """The env's model: robot, terrains and solver options."""
     robot = get_robot(config.robot)
     config = with_robot_defaults(config, robot)
-    if config.robot_xml is not None:
-        spec = load_robot_xml(config.robot_xml, robot)
-    else:
-        spec = mujoco.MjSpec()
-        add_robot(spec, robot)
+    spec = _robot_spec(config, robot)
     spec.modelname = f"hacl_{robot.name}"
     terrains = add_terrains(spec, config.terrain)
     solver = config.solver
@@ -46,3 +43,27 @@ def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str,
     except ValueError as err:
         raise HaclError(f"the {robot.name} model does not compile: {str(err).splitlines()[0]}") from None
     return model, robot, terrains
+
+
+def model_joint_damping(config: EnvConfig) -> np.ndarray:
+    """(joints,) the leg joints' passive damping of the robot model as built (menagerie's for the Go1), whatever
+    ``config.joint_damping`` says: where the trainer's damping warm-up starts."""
+    robot = get_robot(config.robot)
+    try:
+        model = _robot_spec(config, robot).compile()
+    except ValueError as err:
+        raise HaclError(f"the {robot.name} model does not compile: {str(err).splitlines()[0]}") from None
+    return model.dof_damping[leg_dofs(model)].copy()
+
+
+def leg_dofs(model: mujoco.MjModel) -> np.ndarray:
+    """The dof addresses of the model's hinge joints (the legs'), in joint order."""
+    return model.jnt_dofadr[model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE]
+
+
+def _robot_spec(config: EnvConfig, robot: RobotSpec) -> mujoco.MjSpec:
+    if config.robot_xml is not None:
+        return load_robot_xml(config.robot_xml, robot)
+    spec = mujoco.MjSpec()
+    add_robot(spec, robot)
+    return spec

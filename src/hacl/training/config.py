@@ -111,6 +111,11 @@ class TrainConfig:
     ppo: PPOConfig = field(default_factory=PPOConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     student: StudentConfig = field(default_factory=StudentConfig)
+    damping_warmup_iterations: int = 0
+    """Iterations over which the leg joints' passive damping falls linearly from the robot model's own
+    (menagerie's 1-2 N m s / rad for the Go1) to ``env.joint_damping`` (the Go1's 0): the damped Go1 learns to
+    walk in fewer iterations, the undamped one runs faster (docs/training.md). 0: off, the paper's; a no-op for a
+    robot whose damping is the model's."""
     iterations: int = 1500
     max_minutes: float | None = None
     """Wall-clock budget of one invocation: stop (checkpoint, report) after the iteration that exceeds it."""
@@ -135,6 +140,8 @@ class TrainConfig:
             raise HaclError(f"curriculum '{sampler_name(self.curriculum)}' cannot train a policy")
         if self.iterations < 1 or self.save_interval < 1:
             raise HaclError("iterations and save_interval must be >= 1")
+        if self.damping_warmup_iterations < 0:
+            raise HaclError(f"damping_warmup_iterations must be >= 0, got {self.damping_warmup_iterations}")
         if self.max_minutes is not None and not self.max_minutes > 0:  # nan too
             raise HaclError(f"max_minutes must be positive, got {self.max_minutes}")
         for name, dims in (

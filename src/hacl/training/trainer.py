@@ -30,6 +30,7 @@ from rsl_rl.algorithms import PPO
 from tensordict import TensorDict
 from torch.utils.tensorboard import SummaryWriter
 
+from hacl.envs.model import model_joint_damping
 from hacl.envs.observations import POLICY_DIM
 from hacl.envs.vec_env import HaclVecEnv
 from hacl.errors import HaclError
@@ -152,6 +153,9 @@ class Trainer:
             student.num_learning_epochs,
             student.num_mini_batches,
         )
+        self.final_damping = self.env.env.model.dof_damping[self.env.env.leg_dofs].copy()
+        self.start_damping = model_joint_damping(env_config) if config.damping_warmup_iterations else self.final_damping
+        """Where the damping warm-up starts and ends (the env's own damping), per leg joint."""
         self.iteration = 0
         self.stop_requested: str | None = None
         """The signal (SIGINT, SIGTERM) that asked training to stop after the current iteration."""
@@ -235,6 +239,7 @@ class Trainer:
         with self._stop_on_signals():
             while self.iteration < until:
                 start = time.perf_counter()
+                self._warm_up_damping()
                 student_drives = self.config.student.student_drives(self.iteration)
                 run_iteration = self._dagger_iteration if student_drives else self._ppo_iteration
                 obs, metrics, collected = run_iteration(obs, steps)
@@ -248,6 +253,7 @@ class Trainer:
                     "perf/update_s": elapsed - collect,
                     "perf/wall_s": wall_before + time.perf_counter() - began,
                     "ppo/learning_rate": float(self.alg.learning_rate),
+                    "env/joint_damping": float(self.env.env.dof_damping[0, self.env.env.leg_dofs].mean()),
                     "iteration": float(self.iteration),
                 }
                 self.history.append(metrics)
@@ -267,6 +273,15 @@ class Trainer:
                     break
         if writer is not None:
             writer.close()
+
+    def _warm_up_damping(self) -> None:
+        """The leg joints' damping of this iteration (``damping_warmup_iterations``); from the iteration that ends
+        the warm-up on, the env's own."""
+        warmup = self.config.damping_warmup_iterations
+        if self.iteration <= warmup and warmup > 0:
+            share = 1.0 - self.iteration / warmup
+            env = self.env.env
+            env.dof_damping[:, env.leg_dofs] = self.final_damping + share * (self.start_damping - self.final_damping)
 
     def _ppo_iteration(self, obs: TensorDict, steps: int) -> tuple[TensorDict, dict[str, float], float]:
         """The teacher's rollout, its PPO update and the student's update on the same histories."""
