@@ -10,11 +10,13 @@ from hacl.training.trainer import Trainer
 
 @pytest.mark.slow
 def test_go1_learns_to_track_forward_commands():
-    """With the model's joint damping, where 70 iterations lift r_lin; the Go1's own (0) needs 200-500 iterations
-    to track 1 m/s (docs/results.md, session 17), past what this test can spend. Measured 2026-12-17: with the
-    Go1's own damping this run does not rise by 0.15 in 70 iterations."""
-    env = EnvConfig(num_envs=1024, joint_damping="model")
-    config = TrainConfig(env=env, policy=PolicyConfig(hidden_dims=(256, 128, 64)), seed=0)
+    """The Go1's own damping (0) after the cpu preset's 400-iteration warm-up from menagerie's: these 70
+    iterations run at 83-100 % of menagerie's damping and lift r_lin. Without the warm-up the undamped Go1 needs
+    200-500 iterations to track 1 m/s (docs/results.md, sessions 17-19) and this run does not rise by 0.15 in 70
+    (measured 2026-12-17)."""
+    env = EnvConfig(num_envs=1024)
+    policy = PolicyConfig(hidden_dims=(256, 128, 64))
+    config = TrainConfig(env=env, policy=policy, damping_warmup_iterations=400, seed=0)
     trainer = Trainer(config)
     trainer.train(70)  # about 4 minutes on 2 cores; docs/results.md has the full curve
     r_lin = np.array([h.get("episode/r_lin", np.nan) for h in trainer.history])

@@ -18,6 +18,7 @@ def test_default_is_the_paper_setup_and_cpu_adds_the_recipe():
     assert cpu.env.rewards.tracking_progress is None and TrainConfig().env.rewards.tracking_progress == 0.0
     assert (cpu.student.dagger_interval, cpu.student.dagger_start) == (5, 300)
     assert TrainConfig().student.dagger_interval == 0
+    assert cpu.damping_warmup_iterations == 400 and TrainConfig().damping_warmup_iterations == 0
     assert (
         cpu.grid.reverse_vx_limit == 1.0 and cpu.grid.limits == (7.0, 1.0, 2.0) and TrainConfig().grid == GridConfig()
     )

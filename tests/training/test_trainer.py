@@ -9,6 +9,7 @@ import torch
 
 from hacl.curricula.hacl import HACLConfig
 from hacl.envs import EnvConfig
+from hacl.envs.model import model_joint_damping
 from hacl.errors import HaclError
 from hacl.training.config import PolicyConfig, StudentConfig, TrainConfig
 from hacl.training.run_folder import CHECKPOINT_FORMAT, config_from_checkpoint, load_checkpoint, prepare_run_dir
@@ -27,9 +28,12 @@ def _params(trainer):
 
 
 DAGGER = dataclasses.replace(SMALL, student=StudentConfig(dagger_interval=2))
+WARMUP = dataclasses.replace(SMALL, damping_warmup_iterations=3)
 
 
-@pytest.mark.parametrize("config", [SMALL, DAGGER], ids=["teacher", "with-student-driven-iterations"])
+@pytest.mark.parametrize(
+    "config", [SMALL, DAGGER, WARMUP], ids=["teacher", "with-student-driven-iterations", "with-damping-warmup"]
+)
 def test_resume_from_a_checkpoint_is_exact(tmp_path, config):
     straight = Trainer(config)
     straight.train(4)
@@ -45,6 +49,24 @@ def test_resume_from_a_checkpoint_is_exact(tmp_path, config):
     torch.testing.assert_close(_params(resumed), _params(straight), rtol=0, atol=0)
     np.testing.assert_array_equal(resumed.curriculum.probabilities(), straight.curriculum.probabilities())
     np.testing.assert_array_equal(resumed.env.env.qpos, straight.env.env.qpos)
+
+
+def test_the_damping_warmup_falls_from_the_models_damping_to_the_envs_own():
+    warm, undamped = Trainer(dataclasses.replace(SMALL, damping_warmup_iterations=2)), Trainer(SMALL)
+    env = warm.env.env
+    model = model_joint_damping(SMALL.env)  # the Go1's menagerie damping, 1 / 2 / 2; its env's own is 0
+    assert model.min() > 0 and not undamped.env.env.dof_damping[:, env.leg_dofs].any()
+    seen = []
+    for until in (1, 2, 3):
+        warm.train(until)
+        undamped.train(until)
+        if until == 1:  # the same seed, so only the damping differs
+            assert not np.array_equal(env.qvel, undamped.env.env.qvel)
+        seen.append(env.dof_damping[:, env.leg_dofs].copy())
+    np.testing.assert_allclose(seen, [np.broadcast_to(share * model, seen[0].shape) for share in (1.0, 0.5, 0.0)])
+    assert [row["env/joint_damping"] for row in warm.history] == pytest.approx([model.mean(), model.mean() / 2, 0])
+    with pytest.raises(HaclError, match="damping_warmup_iterations must be >= 0"):
+        TrainConfig(damping_warmup_iterations=-1)
 
 
 def test_same_seed_same_policy_and_another_seed_differs():

@@ -183,13 +183,17 @@ def _cpu_recipe(config: TrainConfig) -> TrainConfig:
     47 % of the draws backward and 38 % beyond 2 rad/s, 1 % on the fastest forward cells), same cell sizes.
     The progress term is left to the robot (``RobotSpec.tracking_progress``): on for the Go1, which it made fast,
     off for the Go2 and the Mini Cheetah, which lost their 10-minute 1 m/s bar with it (docs/training.md). From
-    iteration 300 every 5th rollout is the student's own (DAgger): it closed most of a student-teacher gap at 6 m/s."""
+    iteration 300 every 5th rollout is the student's own (DAgger): it closed most of a student-teacher gap at 6 m/s.
+    The Go1's joint damping warms up over 400 iterations from menagerie's (the 1 m/s bar at 115-149 iterations
+    instead of 196-363; a no-op for the other robots, which keep their model's)."""
     rewards = dataclasses.replace(config.env.rewards, tracking_progress=None)
     env = dataclasses.replace(config.env, num_envs=1024, heading_gain=1.0, rewards=rewards)
     policy = dataclasses.replace(config.policy, hidden_dims=(256, 128, 64))
     grid = dataclasses.replace(config.grid, limits=(7.0, 1.0, 2.0), bins=(20, 10, 10), reverse_vx_limit=1.0)
     student = dataclasses.replace(config.student, dagger_interval=5, dagger_start=300)
-    return dataclasses.replace(config, env=env, policy=policy, grid=grid, student=student)
+    return dataclasses.replace(
+        config, env=env, policy=policy, grid=grid, student=student, damping_warmup_iterations=400
+    )
 
 
 PRESETS: dict[str, Callable[[TrainConfig], TrainConfig]] = {"default": lambda config: config, "cpu": _cpu_recipe}
