@@ -38,21 +38,14 @@ def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str,
                 joint.damping = [config.joint_damping, *joint.damping[1:]]  # [linear, higher-order terms]
     if not solver.joint_frictionloss:
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
-    try:
-        model = spec.compile()
-    except ValueError as err:
-        raise HaclError(f"the {robot.name} model does not compile: {str(err).splitlines()[0]}") from None
-    return model, robot, terrains
+    return _compile(spec, robot), robot, terrains
 
 
 def model_joint_damping(config: EnvConfig) -> np.ndarray:
     """(joints,) the leg joints' passive damping of the robot model as built (menagerie's for the Go1), whatever
     ``config.joint_damping`` says: where the trainer's damping warm-up starts."""
     robot = get_robot(config.robot)
-    try:
-        model = _robot_spec(config, robot).compile()
-    except ValueError as err:
-        raise HaclError(f"the {robot.name} model does not compile: {str(err).splitlines()[0]}") from None
+    model = _compile(_robot_spec(config, robot), robot)
     return model.dof_damping[leg_dofs(model)].copy()
 
 
@@ -67,3 +60,10 @@ def _robot_spec(config: EnvConfig, robot: RobotSpec) -> mujoco.MjSpec:
     spec = mujoco.MjSpec()
     add_robot(spec, robot)
     return spec
+
+
+def _compile(spec: mujoco.MjSpec, robot: RobotSpec) -> mujoco.MjModel:
+    try:
+        return spec.compile()
+    except ValueError as err:
+        raise HaclError(f"the {robot.name} model does not compile: {str(err).splitlines()[0]}") from None
