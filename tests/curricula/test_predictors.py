@@ -87,3 +87,26 @@ def test_predictor_init_does_not_touch_the_global_rng():
     torch.manual_seed(0)
     make_predictor("gru", GRID.shape, 16, 8, 64, seed=123)
     torch.testing.assert_close(torch.rand(3), expected)
+
+
+def _hidden_after(config, batches):
+    predictor = OnlinePredictor(config.predictor, config, GRID, seed=0)
+    for bins, rewards in batches:
+        predictor.observe(bins, rewards[:, 0], rewards[:, 1])
+    state = predictor.state
+    return (state[0] if isinstance(state, tuple) else state).clone()
+
+
+@pytest.mark.parametrize("cell", ["rnn", "lstm", "gru"])
+def test_the_hidden_state_carries_across_updates(cell):
+    """Events A then B in two updates leave the state that A + B leave in one (eq. 3's h_t runs on); a
+    predictor that starts every update from h_0 (``stateless``, the authors' code) does not."""
+    rng = np.random.default_rng(0)
+    bins = rng.integers(0, GRID.num_bins, 60)
+    rewards = rng.random((60, 2))
+    a, b = (bins[:57], rewards[:57]), (bins[57:], rewards[57:])  # B short: h has not forgotten A
+    carried = HACLConfig(predictor=cell, learning_rate=1e-12)  # the weights all but still: only h differs
+    whole = _hidden_after(carried, [(bins, rewards)])
+    torch.testing.assert_close(_hidden_after(carried, [a, b]), whole, atol=1e-6, rtol=0)
+    reset = HACLConfig(predictor=cell, learning_rate=1e-12, stateless=True)
+    assert not torch.allclose(_hidden_after(reset, [a, b]), whole, atol=1e-3)

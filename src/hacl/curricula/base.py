@@ -67,6 +67,8 @@ class Curriculum(ABC):
         self.num_dropped = 0
         self.clock: tuple[int, int] | None = None
         """(env control step, steps per full episode) of the last update, when the caller has a clock."""
+        self.event_commands: np.ndarray | None = None
+        """(n, 3) commands of the events of the current update, when the caller passed them (else None)."""
 
     # ----------------------------------------------------------------- the three calls
     def sample(self, env_ids: EnvIds) -> tuple[np.ndarray, np.ndarray]:
@@ -77,13 +79,22 @@ class Curriculum(ABC):
         return self._draw(n)
 
     def update(
-        self, bin_ids: Any, r_lin: Any, r_ang: Any, env_step: int | None = None, episode_steps: int | None = None
+        self,
+        bin_ids: Any,
+        r_lin: Any,
+        r_ang: Any,
+        env_step: int | None = None,
+        episode_steps: int | None = None,
+        commands: Any = None,
     ) -> None:
         """Feed the episode means of finished episodes, in time order. Non-finite rewards are dropped.
 
         ``env_step`` (the env's control-step count when they ended) and ``episode_steps`` (its full episode
         length) are the env's clock, kept in :attr:`clock` for samplers judged on it (legged_gym's schedule
         judges once per episode length); a caller without a clock (the surrogate test bed) leaves them None.
+        ``commands`` (n, 3), the commands :meth:`sample` gave those episodes, let eq. 10 judge a box's edge
+        only on episodes commanded beyond the previous edge (:mod:`hacl.curricula.expansion`); without them
+        an episode is judged by its bin alone.
         """
         self.clock = None if env_step is None or episode_steps is None else (int(env_step), int(episode_steps))
         bins = np.asarray(_numpy(bin_ids), dtype=np.int64).reshape(-1)
@@ -95,9 +106,13 @@ class Curriculum(ABC):
             )
         if len(bins) and (bins.min() < 0 or bins.max() >= self.grid.num_bins):
             raise HaclError(f"curriculum.update: bin ids must lie in [0, {self.grid.num_bins})")
+        cmds = None if commands is None else np.asarray(_numpy(commands), dtype=np.float64).reshape(-1, 3)
+        if cmds is not None and len(cmds) != len(bins):
+            raise HaclError(f"curriculum.update: {len(cmds)} commands for {len(bins)} events")
         finite = np.isfinite(lin) & np.isfinite(ang)
         self.num_dropped += int((~finite).sum())
         bins, lin, ang = bins[finite], lin[finite], ang[finite]
+        self.event_commands = None if cmds is None else cmds[finite]
         if len(bins) == 0:
             return
         self._update(bins, lin, ang)

@@ -12,6 +12,12 @@ default, chosen by measurement: docs/curricula.md), at least ``success_share`` o
 thresholds (Margolis et al.: 0.8 and 0.5), each on its own (grid_adaptive's per-episode success, voted over the
 window), so that a few falls, which score ~0, do not veto a frontier the policy otherwise tracks; or
 ``"mean"``, the window's mean ``r_lin`` and mean ``r_ang`` both beat them.
+
+Episodes end about an episode length after they were drawn, and a frontier cell is wider than a step (a
+0.7 m/s vx cell against a 0.5 m/s step), so after a step the episodes still in flight, drawn under the old
+box, land in the new frontier cells. Given the events' commands, an axis's window counts only episodes
+commanded beyond the edge before its last step (:attr:`RangeExpansion.judged_from`): the step from 2.0 to 2.5
+is judged on commands above 2.0, never on those drawn while the box ended at 2.0.
 """
 
 from __future__ import annotations
@@ -23,8 +29,11 @@ import numpy as np
 import torch
 
 from hacl.curricula.base import Curriculum
-from hacl.curricula.grid import AXES, CommandGrid
+from hacl.curricula.grid import AXES, EDGE_TOLERANCE, CommandGrid
 from hacl.errors import HaclError
+
+FLOAT32_TOLERANCE = 1e-6
+"""Commands reach the curriculum as float32: one drawn at an edge may round a little above it."""
 
 
 @dataclass(frozen=True)
@@ -68,16 +77,24 @@ class RangeExpansion:
         self._counts = np.zeros(3, dtype=np.int64)
         self.last_window = np.full((3, 3), np.nan)
         """Per axis, the last decided window's mean r_lin, mean r_ang and success share (for the log)."""
+        self.judged_from = np.zeros(3)
+        """Per axis, the edge before its last step (0 before the first): only an episode commanded beyond it on
+        that axis, so drawn from the current box, judges the current edge (when the events carry commands)."""
         self._set_frontier()
 
-    def observe(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> bool:
-        """Feed finished episodes; grow the axes whose frontier window succeeded. True if the box grew."""
+    def observe(
+        self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray, commands: np.ndarray | None = None
+    ) -> bool:
+        """Feed finished episodes (and their commands, where known); grow the axes whose frontier window
+        succeeded. True if the box grew."""
         grew = False
         cfg = self.config
         for axis in range(3):
             if self.half_width[axis] >= self.grid.limits[axis]:
                 continue
             on_frontier = self.axis_frontiers[axis][bin_ids]
+            if commands is not None:
+                on_frontier &= np.abs(commands[:, axis]) > self.judged_from[axis] + FLOAT32_TOLERANCE
             lin, ang = r_lin[on_frontier], r_ang[on_frontier]
             successes = np.sum((lin > cfg.r_lin_threshold) & (ang > cfg.r_ang_threshold))
             self._sums[axis] += (lin.sum(), ang.sum(), successes)
@@ -91,6 +108,7 @@ class RangeExpansion:
                 else:
                     succeeded = mean_lin > cfg.r_lin_threshold and mean_ang > cfg.r_ang_threshold
                 if succeeded:
+                    self.judged_from[axis] = self.half_width[axis]
                     self.half_width[axis] = min(self.half_width[axis] + self.grid.step[axis], self.grid.limits[axis])
                     grew = True
                 self._sums[axis] = 0.0
@@ -115,6 +133,7 @@ class RangeExpansion:
             "sums": torch.from_numpy(self._sums.copy()),
             "counts": torch.from_numpy(self._counts.copy()),
             "last_window": torch.from_numpy(self.last_window.copy()),
+            "judged_from": torch.from_numpy(self.judged_from.copy()),
         }
 
     def load_state_dict(self, state: dict) -> None:
@@ -124,6 +143,10 @@ class RangeExpansion:
         # a log-only value that checkpoints before 2026-12-16 lack: unknown until the next decision
         last_window = state.get("last_window", torch.full((3, 3), float("nan")))
         self.last_window = last_window.numpy().astype(np.float64).copy()
+        # states written before episodes were judged by their commands: the edge one step back
+        grown = self.half_width > self.grid.initial + EDGE_TOLERANCE
+        judged_from = np.where(grown, np.maximum(self.half_width - self.grid.step, 0.0), 0.0)
+        self.judged_from = state.get("judged_from", torch.from_numpy(judged_from)).numpy().astype(np.float64).copy()
         self._set_frontier()
 
 
@@ -133,6 +156,8 @@ class ExpandingCurriculum(Curriculum):
     def __init__(self, grid: CommandGrid, config: Any, seed: int = 0) -> None:
         super().__init__(grid, config, seed)
         self.expansion = RangeExpansion(grid, config.expansion)
+        self.expands = True
+        """Whether eq. 10 sets the box (False where a subclass grows it otherwise: HACL's bump rule)."""
 
     @property
     def half_width(self) -> np.ndarray:
@@ -150,6 +175,8 @@ class ExpandingCurriculum(Curriculum):
     def _frontier_stats(self, p: np.ndarray) -> dict[str, float]:
         """Per axis, the share of draws its frontier gets (0 once it stopped growing) and what its last
         decided window measured (from the first decision on)."""
+        if not self.expands:
+            return {}
         growing = self.half_width < self.grid.limits
         out = {}
         for axis, cells, open_, window in zip(
@@ -165,7 +192,8 @@ class ExpandingCurriculum(Curriculum):
 
     def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         self._learn(bin_ids, r_lin, r_ang)
-        self.expansion.observe(bin_ids, r_lin, r_ang)
+        if self.expands:
+            self.expansion.observe(bin_ids, r_lin, r_ang, self.event_commands)
 
     def _own_state(self) -> dict[str, Any]:
         return {}

@@ -33,6 +33,11 @@ from hacl.curricula.grid import CommandGrid
 from hacl.errors import HaclError
 
 
+def check_local_range(local_range: tuple[float, ...], where: str) -> None:
+    if len(local_range) != 3 or min(local_range) < 0:
+        raise HaclError(f"{where}.local_range needs 3 values >= 0 (vx, vy, wz)")
+
+
 @dataclass(frozen=True)
 class GridAdaptiveConfig:
     r_lin_threshold: float = 0.8
@@ -46,10 +51,37 @@ class GridAdaptiveConfig:
     bins; here 0.75 on vx to reach the adjacent 0.7 m/s cell, 0 on vy, which Margolis' grid lacks)."""
 
     def __post_init__(self) -> None:
-        if len(self.local_range) != 3 or min(self.local_range) < 0:
-            raise HaclError("grid_adaptive.local_range needs 3 values >= 0 (vx, vy, wz)")
+        check_local_range(self.local_range, "grid_adaptive")
         if not 0 < self.bump <= 1:
             raise HaclError(f"grid_adaptive.bump must lie in (0, 1], got {self.bump}")
+
+
+class NeighbourBumps:
+    """Where Margolis' update bumps: a successful bin once per update call, and every bin whose centre lies
+    within ``local_range`` of a successful bin's centre on every axis once per success; and the box that holds
+    every weighted bin. Shared by ``grid_adaptive`` and HACL's ``weight_rule="bump"``."""
+
+    def __init__(self, grid: CommandGrid, local_range: tuple[float, float, float]) -> None:
+        self.grid = grid
+        self.initial_cells = grid.active_mask(grid.initial)
+        # bin centres are a cell width apart: the neighbours within local_range are whole cells on each axis
+        reach = np.floor(np.asarray(local_range) / grid.cell_width + 1e-9).astype(int)
+        self._neighbourhood = np.ones(2 * reach + 1)
+
+    def counts(self, bin_ids: np.ndarray, success: np.ndarray) -> np.ndarray:
+        """(N,) how many bumps each bin gets from these events (0 off the reachable grid)."""
+        successes = np.bincount(bin_ids[success], minlength=self.grid.num_bins).astype(np.float64)
+        near = ndimage.convolve(self.grid.as_volume(successes), self._neighbourhood, mode="constant").reshape(-1)
+        return np.where(self.grid.reachable, (successes > 0) + np.rint(near), 0.0)
+
+    def hull(self, weights: np.ndarray, half_width: np.ndarray) -> np.ndarray:
+        """``half_width`` widened to hold every bin outside the initial box that gained weight."""
+        grown = (weights > 0) & ~self.initial_cells
+        if not grown.any():
+            return half_width
+        g = self.grid  # a floored backward side (grid.reverse_vx_limit) reaches no further than its floor
+        edge = np.maximum(g.cell_high[grown], -np.maximum(g.cell_low[grown], g.floor)).max(axis=0)
+        return np.minimum(np.maximum(half_width, edge), g.limits)
 
 
 @register
@@ -59,11 +91,8 @@ class GridAdaptive(Curriculum):
 
     def __init__(self, grid: CommandGrid, config: GridAdaptiveConfig, seed: int = 0) -> None:
         super().__init__(grid, config, seed)
-        self._initial_cells = grid.active_mask(grid.initial)
-        self.weights = self._initial_cells.astype(np.float64)
-        # bin centres are a cell width apart: the neighbours within local_range are whole cells on each axis
-        reach = np.floor(np.asarray(config.local_range) / grid.cell_width + 1e-9).astype(int)
-        self._neighbourhood = np.ones(2 * reach + 1)
+        self.bumps = NeighbourBumps(grid, config.local_range)
+        self.weights = self.bumps.initial_cells.astype(np.float64)
         self._half_width = grid.initial.copy()
 
     @property
@@ -78,15 +107,8 @@ class GridAdaptive(Curriculum):
         success = (r_lin > cfg.r_lin_threshold) & (r_ang > cfg.r_ang_threshold)
         if not success.any():
             return
-        successes = np.bincount(bin_ids[success], minlength=self.grid.num_bins).astype(np.float64)
-        near = ndimage.convolve(self.grid.as_volume(successes), self._neighbourhood, mode="constant").reshape(-1)
-        bumps = np.where(self.grid.reachable, (successes > 0) + np.rint(near), 0.0)
-        self.weights = np.minimum(self.weights + cfg.bump * bumps, 1.0)
-        grown = (self.weights > 0) & ~self._initial_cells
-        if grown.any():
-            g = self.grid  # a floored backward side (grid.reverse_vx_limit) reaches no further than its floor
-            edge = np.maximum(g.cell_high[grown], -np.maximum(g.cell_low[grown], g.floor)).max(axis=0)
-            self._half_width = np.minimum(np.maximum(self._half_width, edge), self.grid.limits)
+        self.weights = np.minimum(self.weights + cfg.bump * self.bumps.counts(bin_ids, success), 1.0)
+        self._half_width = self.bumps.hull(self.weights, self._half_width)
 
     def _state(self) -> dict[str, Any]:
         return {"weights": tensor(self.weights), "half_width": tensor(self._half_width)}

@@ -21,7 +21,14 @@ weight relative to the spread of the active weights (``ranking="spread"``; ``"ab
 ``pi ∝ (w + eps)^(1 / T)``, turns uniform once every bin is predicted high); and floors on the frontier
 cells (a share of what uniform sampling would give each, and a share of all draws for each growing axis)
 keep the frontier that eq. 10 judges from starving. ``"centered"`` (``u - mean_active(u)``) is kept for
-comparison. docs/curricula.md has the measurements that chose the default.
+comparison.
+
+``"bump"`` is eq. 7 as the first author's public follow-up code applies it (``RewardThresholdCurriculum`` in
+``go2_gym/envs/base/curriculum.py`` of github.com/prakharmishra27/morfic-rl): Margolis et al.'s grid
+curriculum (``grid_adaptive``), whose weights start at 1 on the initial box and 0 elsewhere and are bumped
+where an episode succeeded and around it, with the bump ``kappa u(b)`` instead of a constant, and
+``pi_meta = w / sum(w)``. The support grows through the neighbour bumps (no eq. 10 step, unless
+``expand_by_eq10``). docs/curricula.md sets the readings side by side.
 """
 
 from __future__ import annotations
@@ -36,11 +43,12 @@ from scipy import stats as scipy_stats
 from hacl.curricula.base import normalise, register, tensor
 from hacl.curricula.expansion import ExpandingCurriculum, ExpansionConfig
 from hacl.curricula.grid import CommandGrid
+from hacl.curricula.grid_adaptive import NeighbourBumps, check_local_range
 from hacl.curricula.predictors import PREDICTORS, RewardPredictor, detach_state, make_predictor
 from hacl.errors import HaclError
 
 PredictorName = Literal["rnn", "lstm", "gru", "mlp", "cnn"]
-WEIGHT_RULES = ("leaky", "paper", "centered")
+WEIGHT_RULES = ("leaky", "paper", "centered", "bump")
 RANKINGS = ("spread", "absolute")
 
 
@@ -56,9 +64,10 @@ class HACLConfig:
     """HA-Greedy step size (eq. 7: 0.2)."""
     eps: float = 1e-3
     """Floor added to every active weight before normalising (eq. 8: 1e-3)."""
-    weight_rule: Literal["leaky", "paper", "centered"] = "leaky"
+    weight_rule: Literal["leaky", "paper", "centered", "bump"] = "leaky"
     """'leaky': w <- clip((1 - leak) w + kappa u, 0, 1), pi ranks bins by predicted return (default);
-    'paper': eq. 7 as printed (weights only rise; pi turns uniform); 'centered': u minus its active mean."""
+    'paper': eq. 7 as printed (weights only rise; pi turns uniform); 'centered': u minus its active mean;
+    'bump': the authors' code, w <- clip(w + kappa u, 0, 1) only where grid_adaptive would bump."""
     leak: float = 0.2
     """lambda of the leaky rule: the weights follow kappa u / lambda (= u at kappa = lambda = 0.2)."""
     ranking: Literal["spread", "absolute"] = "spread"
@@ -82,6 +91,16 @@ class HACLConfig:
     """Leaky rule: each growing axis's frontier cells together get at least this share of the draws (spread
     over them by volume), so that an axis whose frontier is a thin slice of a wide box (vx once wz has grown)
     is still judged and trained on; 0 switches it off (docs/curricula.md)."""
+    local_range: tuple[float, float, float] = (0.75, 0.0, 0.55)
+    """Bump rule: the neighbourhood a success bumps, between bin centres (vx m/s, vy m/s, wz rad/s), as
+    grid_adaptive's (the authors' code passes Margolis' 0.5; 0.75 reaches the adjacent 0.7 m/s vx cell)."""
+    success_thresholds: tuple[float, float] = (0.8, 0.5)
+    """Bump rule: the episode-mean (r_lin, r_ang) an episode must beat to bump its bin (Margolis: 0.8, 0.5)."""
+    expand_by_eq10: bool = False
+    """Bump rule: draw only inside eq. 10's box as well (the authors' code has no eq. 10 step: False)."""
+    stateless: bool = False
+    """Start every update's events from the predictor's initial hidden state, as the authors' code does (its RNN
+    runs one step from a zero state each call): nothing of the history is carried but the weights."""
     initial_weight: float = 0.0
     """Weight of a bin before its first update (all equal: pi_meta starts uniform)."""
     compare_predictor: PredictorName | None = None
@@ -124,6 +143,9 @@ class HACLConfig:
             raise HaclError(f"hacl.uniform_share must lie in [0, 1], got {self.uniform_share}")
         if not 0.0 <= self.axis_frontier_share <= 1.0 / 3.0:
             raise HaclError(f"hacl.axis_frontier_share must lie in [0, 1/3], got {self.axis_frontier_share}")
+        check_local_range(self.local_range, "hacl")
+        if len(self.success_thresholds) != 2:
+            raise HaclError("hacl.success_thresholds needs 2 values (r_lin, r_ang)")
         if not 0.0 <= self.initial_weight <= 1.0:
             raise HaclError(f"hacl.initial_weight must lie in [0, 1], got {self.initial_weight}")
         if min(self.hidden_dim, self.embed_dim, self.bptt_length) < 1 or self.learning_rate <= 0:
@@ -152,7 +174,8 @@ class OnlinePredictor:
         """
         bins = torch.from_numpy(bin_ids)
         rewards = torch.from_numpy(np.stack([r_lin, r_ang], axis=1).astype(np.float32))
-        predicted, new_state = self.model.forward_events(bins, rewards, self.state)
+        start = self.model.initial_state() if self.config.stateless else self.state
+        predicted, new_state = self.model.forward_events(bins, rewards, start)
         loss = torch.mean(torch.sum((rewards - predicted) ** 2, dim=1))
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -164,7 +187,8 @@ class OnlinePredictor:
 
     @torch.no_grad()
     def score_all(self) -> np.ndarray:
-        """Predicted ``[r_lin, r_ang]`` of every bin from the current hidden state: (N, 2)."""
+        """Predicted ``[r_lin, r_ang]`` of every bin from the current hidden state: (N, 2). The state was run
+        through the events with the weights before this update's Adam step, the head scores with those after."""
         return self.model.score_all(self.state).numpy().astype(np.float64)
 
     def state_dict(self) -> dict[str, Any]:
@@ -192,7 +216,11 @@ class HAGreedy:
     def __init__(self, predictor: str, config: HACLConfig, grid: CommandGrid, seed: int) -> None:
         self.config = config
         self.predictor = OnlinePredictor(predictor, config, grid, seed)
-        self.weights = np.full(grid.num_bins, config.initial_weight)
+        self.bumps = NeighbourBumps(grid, config.local_range) if config.weight_rule == "bump" else None
+        if self.bumps is None:
+            self.weights = np.full(grid.num_bins, config.initial_weight)
+        else:  # the authors' code: the initial box's bins at 1, the rest at 0 (walk-these-ways' set_to)
+            self.weights = self.bumps.initial_cells.astype(np.float64)
         self.utility = np.zeros(grid.num_bins)
         """u(b) of eq. 6 at the last update (before centring)."""
 
@@ -202,6 +230,13 @@ class HAGreedy:
         self.predictor.observe(bin_ids, r_lin, r_ang)
         predicted = self.predictor.score_all()
         self.utility = u = cfg.alpha * predicted[:, 0] + (1.0 - cfg.alpha) * predicted[:, 1]
+        if self.bumps is not None:
+            lin_threshold, ang_threshold = cfg.success_thresholds
+            success = (r_lin > lin_threshold) & (r_ang > ang_threshold)
+            if success.any():
+                bumps = self.bumps.counts(bin_ids, success)
+                self.weights = np.clip(self.weights + cfg.kappa * u * bumps, 0.0, 1.0)
+            return
         w = self.weights[active]
         if cfg.weight_rule == "leaky":
             w = (1.0 - cfg.leak) * w + cfg.kappa * u[active]
@@ -215,6 +250,8 @@ class HAGreedy:
         """pi_meta by eq. 8 (and, under the leaky rule, the ranking and the frontier floors). ``axis_frontiers``:
         (open axes, N) masks of each growing axis's frontier cells."""
         cfg = self.config
+        if cfg.weight_rule == "bump":  # eq. 8 with no floor: an unbumped bin is never drawn, as in grid_adaptive
+            return normalise(self.weights, volume)
         if cfg.weight_rule != "leaky":
             return normalise(self.weights, volume, cfg.eps)
         uniform = volume / volume.sum()
@@ -271,6 +308,16 @@ class HACL(ExpandingCurriculum):
         super().__init__(grid, config, seed)
         self.sampler = HAGreedy(config.predictor, config, grid, seed)
         self.twin = None if config.compare_predictor is None else HAGreedy(config.compare_predictor, config, grid, seed)
+        self.expands = config.weight_rule != "bump" or config.expand_by_eq10
+        self._bump_half_width = grid.initial.copy()
+        """Bump rule: the box that holds every weighted bin (grid_adaptive's), where the draws are made."""
+
+    @property
+    def half_width(self) -> np.ndarray:
+        return self.expansion.half_width if self.expands else self._bump_half_width
+
+    def frontier(self) -> np.ndarray:
+        return self.expansion.open_frontier if self.expands else self.grid.open_frontier(self.half_width)
 
     @property
     def predictor(self) -> OnlinePredictor:
@@ -288,13 +335,17 @@ class HACL(ExpandingCurriculum):
         for greedy in (self.sampler, self.twin):
             if greedy is not None:
                 greedy.learn(bin_ids, r_lin, r_ang, active)
+        if self.sampler.bumps is not None:
+            self._bump_half_width = self.sampler.bumps.hull(self.weights, self._bump_half_width)
 
     def _own_state(self) -> dict[str, Any]:
         twin = {} if self.twin is None else {"twin": self.twin.state_dict()}
-        return {"ha_greedy": self.sampler.state_dict(), **twin}
+        return {"ha_greedy": self.sampler.state_dict(), "bump_half_width": tensor(self._bump_half_width), **twin}
 
     def _load_own_state(self, state: dict[str, Any]) -> None:
         self.sampler.load_state_dict(state["ha_greedy"])
+        if "bump_half_width" in state:  # states written before the bump rule existed lack it (and need none)
+            self._bump_half_width = state["bump_half_width"].numpy().copy()
         if self.twin is not None:
             if "twin" not in state:
                 raise HaclError("the curriculum state holds no compare_predictor twin")

@@ -104,7 +104,6 @@ class LocomotionEnv:
 
         self.terrain = TerrainLayout(model, terrain_geoms, self.physics.expand("geom_pos"), config.terrain)
         self.physics.set_const()
-
         # Buffers.
         self.commands = np.zeros((n, 3))
         """(n, 3) each env's command from the curriculum (what it judges and evaluation reports)."""
@@ -327,7 +326,8 @@ class LocomotionEnv:
         steps = self.steps_run[ids]
         r_lin, r_ang = curriculum_signal(self.episode_r_lin[ids], self.episode_r_ang[ids], steps, np.maximum(left, 0))
         if self.curriculum is not None and len(ids):
-            self.curriculum.update(self.bins[ids], r_lin, r_ang, self.step_count, self.max_episode_steps)
+            clock = (self.step_count, self.max_episode_steps)
+            self.curriculum.update(self.bins[ids], r_lin, r_ang, *clock, self.commands[ids])
         return r_lin, r_ang
 
     def _finish_episodes(self, ids: np.ndarray) -> dict[str, float]:

@@ -81,11 +81,11 @@ def run_one(spec: str, seed: int, config: SurrogateComparisonConfig) -> tuple[di
     curriculum_seconds = 0.0
     for it in range(config.iterations):
         start = time.perf_counter()
-        bins, _ = curriculum.sample(env_ids)
+        bins, commands = curriculum.sample(env_ids)
         curriculum_seconds += time.perf_counter() - start
         r_lin, r_ang = learner.run_episodes(bins)
         start = time.perf_counter()
-        curriculum.update(bins, r_lin, r_ang)
+        curriculum.update(bins, r_lin, r_ang, commands=commands)
         curriculum_seconds += time.perf_counter() - start
         stats = curriculum.stats()
         series["mastered"][it] = learner.mastered_fraction()
