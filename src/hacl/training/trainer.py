@@ -37,6 +37,7 @@ from hacl.errors import HaclError
 from hacl.robots import get_robot
 from hacl.serialization import plain
 from hacl.training.config import TrainConfig
+from hacl.training.fast_update import use_fast_update
 from hacl.training.models import Distillation, StudentPolicy, TeacherActor, adaptation_module
 from hacl.training.run_folder import (
     CHECKPOINT_FORMAT,
@@ -145,6 +146,7 @@ class Trainer:
             self.alg: PPO = PPO.construct_algorithm(
                 self.env.get_observations(), self.env, rsl_rl_config(config), config.device
             )
+        use_fast_update(self.alg)
         student = config.student
         self.distillation = Distillation(
             self.alg.actor,
@@ -196,6 +198,7 @@ class Trainer:
             )
         with restoring(path):
             self.alg.load(state["ppo"], None, strict=True)
+            use_fast_update(self.alg)
             self.distillation.load_state_dict(state["student"])
             self.curriculum.load_state_dict(state["curriculum"])
             self.env.env.load_state_dict(state["env"])
