@@ -4,6 +4,7 @@ import csv
 import dataclasses
 import itertools
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -16,6 +17,7 @@ from hacl.errors import HaclError
 from hacl.experiments import definitions
 from hacl.experiments.run import GROUP_BY, ExperimentConfig, run_experiment
 from hacl.experiments.sweep import LocalEngine
+from hacl.training.config import TrainConfig, apply_preset
 
 HEADER = {
     "table2": "| curriculum |",
@@ -78,6 +80,22 @@ def test_a_killed_experiment_reruns_only_the_missing_runs(tmp_path):
     assert f"{5 - len(finished)} run(s) trained" in (out / "table.md").read_text()
 
 
+def test_runs_elsewhere_are_archived_and_an_archived_run_is_never_retrained(tmp_path):
+    config = ExperimentConfig(scale="smoke", out=tmp_path / "results", runs=tmp_path / "pool")
+    out = run_experiment("fig3", config)
+    archives = sorted((tmp_path / "results" / "runs" / "smoke").iterdir())
+    assert [a.name for a in archives] == sorted(t.name for t in definitions.trials("fig3", "smoke", tmp_path))
+    for archive in archives:
+        assert {"config.yaml", "commits.txt", "report.md", "history.csv"} <= {p.name for p in archive.iterdir()}
+        assert (archive / "eval" / "eval.json").exists() and not (archive / "checkpoints").exists()
+    table = (out / "table.md").read_text()
+    for folder in (tmp_path / "pool").iterdir():  # the checkpoints are gone: only the archive is left
+        shutil.rmtree(folder)
+    again = run_experiment("fig3", config)
+    assert "0 run(s) trained" in (again / "table.md").read_text()
+    assert (again / "table.md").read_text().split("| curriculum |")[1] == table.split("| curriculum |")[1]
+
+
 def test_a_failing_trial_is_retried_once_and_reported(tmp_path, monkeypatch):
     trial = definitions.trials("table2", "smoke", tmp_path)[0]
     relative = dataclasses.replace(trial, train=dataclasses.replace(trial.train, log_dir=Path("relative")))
@@ -130,3 +148,19 @@ def test_unknown_experiment_or_scale_is_one_line():
             env=os.environ | {"COLUMNS": "200"},
         )
         assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
+
+
+@pytest.mark.parametrize("name", ["table2", "table3"])
+def test_an_hour_scale_trial_is_the_cpu_preset_with_only_what_the_experiment_varies(name, tmp_path):
+    preset = apply_preset(TrainConfig(), "cpu")
+    varied = {"curriculum", "seed", "iterations", "save_interval", "log_dir", "run_name"}
+    trials = definitions.trials(name, "hour", tmp_path, runs=tmp_path / "pool")
+    assert len(trials) == (12 * 2 + 3 if name == "table2" else 5 * 2 + 1)  # rows x seeds, 3rd seeds
+    for trial in trials:
+        train = trial.train
+        assert train.iterations == 900 and trial.evaluated_at == (300, 600)
+        if train.env.terrain != preset.env.terrain:  # terrain progression trains on its levels
+            assert definitions.row_label(train.curriculum) == "terrain_progression"
+            train = dataclasses.replace(train, env=dataclasses.replace(train.env, terrain=preset.env.terrain))
+        changed = {f.name for f in dataclasses.fields(TrainConfig) if getattr(train, f.name) != getattr(preset, f.name)}
+        assert changed <= varied, (trial.name, changed - varied)

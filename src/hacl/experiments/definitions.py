@@ -1,8 +1,11 @@
-"""The paper's experiments (SPEC section 6) as lists of trials, at three scales, with the paper's numbers.
+"""The paper's experiments as lists of trials, at three scales, with the paper's numbers.
 
-Trials are named by what distinguishes them (robot, curriculum, predictor, bins, terrains, seed), and
-their run folders live in one pool per scale (``<out>/runs/<scale>/<name>``), so experiments that need
-the same run share it: table3's GRU runs are table2's HACL runs, fig3 reuses both.
+Every run of a scale starts from one training preset (``hacl train --preset``: ``cpu`` for the scales a CPU
+runs, the paper's ``default`` for the paper's) and changes only what the experiment varies: the curriculum,
+the predictor, the bins, the terrains, the robot and the seed (plus the sizes the smoke scale shrinks).
+Trials are named by what distinguishes them, and their run folders live in one pool per scale
+(``<out>/runs/<scale>/<name>``), so experiments that need the same run share it: table3's GRU runs are
+table2's HACL runs, fig3 reuses both.
 """
 
 from __future__ import annotations
@@ -11,53 +14,69 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from hacl.curricula.base import curriculum_config, curriculum_label
-from hacl.curricula.grid import GridConfig
+from hacl.curricula.base import curriculum_config, curriculum_label, sampler_name
 from hacl.curricula.hacl import HACLConfig
-from hacl.envs.config import EnvConfig
-from hacl.envs.terrains import TERRAINS, TerrainConfig
+from hacl.envs.terrains import TERRAINS
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.experiments.sweep import Trial
-from hacl.training.config import CurriculumConfig, PolicyConfig, StudentConfig, TrainConfig
+from hacl.training.config import CurriculumConfig, TrainConfig, apply_preset
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """Network and env-count overrides of a scale that shrinks its preset (the smoke scale's)."""
+
+    num_envs: int
+    hidden_dims: tuple[int, ...]
+    student_hidden_dims: tuple[int, ...]
 
 
 @dataclass(frozen=True)
 class Scale:
-    """How big every run of an experiment is."""
+    """How big every run of an experiment is, and the preset its runs start from."""
 
-    num_envs: int
-    hidden_dims: tuple[int, ...]
+    preset: str
     iterations: int
     seeds: tuple[int, ...]
     evaluate: EvalConfig
-    student_hidden_dims: tuple[int, ...] = (128, 64)
     save_interval: int = 50
+    sizes: Sizes | None = None
+    """None: the preset's env count and networks."""
+    more_seeds: tuple[str, ...] = ()
+    """Trials (named without their seed) that run ``extra_seeds`` as well (the rows the comparison hinges on)."""
+    extra_seeds: tuple[int, ...] = ()
+    evaluated_at: tuple[int, ...] = ()
+    """Iterations whose checkpoints are evaluated too (beside the last): learning curves from the same runs."""
     description: str = ""
 
 
+SWEEP = EvalConfig()
+"""The hour scale's evaluation: forward commands 1-7 m/s, turns 1-3 rad/s, 8 episodes each (with the drift
+at 4 m/s that every evaluation reports)."""
+
 SCALES: dict[str, Scale] = {
     "smoke": Scale(
-        num_envs=16,
-        hidden_dims=(32, 16),
+        preset="cpu",
         iterations=2,
         seeds=(0,),
         evaluate=EvalConfig(vx=(1.0, 6.0, 7.0), wz=(1.0,), episodes=2, duration_s=1.0, steady_from_s=0.5),
-        student_hidden_dims=(32, 16),
         save_interval=1,
+        sizes=Sizes(num_envs=16, hidden_dims=(32, 16), student_hidden_dims=(32, 16)),
         description="seconds per run, for tests: checks the pipeline, measures nothing",
     ),
-    "cpu": Scale(
-        num_envs=1024,
-        hidden_dims=(256, 128, 64),
-        iterations=120,
+    "hour": Scale(
+        preset="cpu",
+        iterations=900,
         seeds=(0, 1),
-        evaluate=EvalConfig(episodes=8),
-        save_interval=20,
-        description="the cpu preset, 120 iterations (~7.5 min per run on 2 cores), 2 seeds: table2 + table3 took 2.5 h",
+        more_seeds=("go1_hacl-gru", "go1_hacl-gru-bump", "go1_grid_adaptive"),
+        extra_seeds=(2,),
+        evaluate=SWEEP,
+        evaluated_at=(300, 600),
+        description="the cpu preset as `hacl train --preset cpu` trains it, 900 iterations (about an hour on 2 "
+        "cores), seeds 0-1 and a third for HACL, its authors'-code reading and grid_adaptive",
     ),
     "paper": Scale(
-        num_envs=4096,
-        hidden_dims=(512, 256, 128),
+        preset="default",
         iterations=1500,
         seeds=(0, 1, 2, 3, 4),
         evaluate=EvalConfig(episodes=10),
@@ -66,19 +85,27 @@ SCALES: dict[str, Scale] = {
 }
 
 TABLE2_CURRICULA = (
-    "hacl",
-    "grid_adaptive",
-    "rma",
-    "terrain_progression",
-    "fixed_schedule",
-    "uniform",
-    "ucb",
-    "thompson",
-    "alp_gmm",
-    "self_paced",
+    HACLConfig(),
+    HACLConfig(weight_rule="bump"),
+    HACLConfig(weight_rule="paper"),
+    *(
+        curriculum_config(name)
+        for name in (
+            "grid_adaptive",
+            "rma",
+            "terrain_progression",
+            "alp_gmm",
+            "self_paced",
+            "ucb",
+            "thompson",
+            "fixed_schedule",
+            "uniform",
+        )
+    ),
 )
-CPU_TABLE2_CURRICULA = ("hacl", "grid_adaptive", "fixed_schedule", "uniform", "ucb", "thompson")
-"""At cpu scale Table II runs the six the 2-hour budget holds; smoke and paper run all ten."""
+"""Table II's rows: HACL as this project reads eq. 7 (the default), as its authors' code does, as printed; the
+paper's baselines; and two controls."""
+HACL_READINGS = {"leaky": "hacl", "bump": "hacl (authors' code)", "paper": "hacl (eq. 7 as printed)"}
 PROGRESSION_TERRAINS = ("flat", "rough", "stones", "slope15", "slope20")
 """terrain_progression's levels, easiest first (its Table II row trains on them, and is evaluated on flat)."""
 PREDICTORS = ("rnn", "lstm", "gru", "cnn", "mlp")
@@ -96,6 +123,8 @@ PAPER_TABLE2 = {
     "ucb": {"label": "UCB", "vx_at_7": 0.2, "S": 780},
     "thompson": {"label": "Thompson", "vx_at_7": 0.11, "S": 640},
     "hacl": {"label": "HACL", "vx_at_7": 6.7, "S": 2000},
+    "hacl (authors' code)": {"label": "HACL, eq. 7 as its authors' code reads it", "vx_at_7": 6.7, "S": 2000},
+    "hacl (eq. 7 as printed)": {"label": "HACL, eq. 7 as printed", "vx_at_7": 6.7, "S": 2000},
     "uniform": {"label": "uniform (no curriculum)", "vx_at_7": None, "S": None},
 }
 """Paper Table II: simulated vx at a 7 m/s command and S (its S is ~1000s, ours lies in [0, 1]: only the
@@ -110,13 +139,21 @@ PAPER_TABLE3 = {
 """Paper Table III (n = 5); its CoT for CNN and MLP is given only as 60x and 100x the RNN's."""
 
 
+def row_label(curriculum: CurriculumConfig) -> str:
+    """A curriculum's Table II row: its sampler, and for HACL which reading of eq. 7 it runs."""
+    if isinstance(curriculum, HACLConfig):
+        return HACL_READINGS.get(curriculum.weight_rule, f"hacl ({curriculum.weight_rule})")
+    return sampler_name(curriculum)
+
+
 @dataclass(frozen=True)
 class TrialSpec:
     """What distinguishes one run of an experiment from another."""
 
     curriculum: CurriculumConfig = field(default_factory=HACLConfig)
     robot: str = "go1"
-    bins: tuple[int, int, int] = (20, 10, 20)
+    bins: tuple[int, int, int] | None = None
+    """Cells per axis; None: the preset's."""
     terrains: tuple[str, ...] = ("flat",)
     seed: int = 0
     evaluate_terrains: tuple[str, ...] = ("flat",)
@@ -124,7 +161,10 @@ class TrialSpec:
     @property
     def name(self) -> str:
         parts = [self.robot, curriculum_label(self.curriculum)]
-        if self.bins != (20, 10, 20):
+        rule = getattr(self.curriculum, "weight_rule", HACLConfig.weight_rule)
+        if rule != HACLConfig.weight_rule:
+            parts[-1] += f"-{rule}"
+        if self.bins is not None:
             parts.append("bins" + "x".join(map(str, self.bins)))
         if self.terrains != ("flat",):
             parts.append("mixed" if set(self.terrains) == set(TERRAINS) else "-".join(self.terrains))
@@ -132,19 +172,20 @@ class TrialSpec:
 
 
 def _seeded(scale: str, **kwargs) -> tuple[TrialSpec, ...]:
-    return tuple(TrialSpec(seed=seed, **kwargs) for seed in SCALES[scale].seeds)
+    info = SCALES[scale]
+    extra = info.extra_seeds if TrialSpec(**kwargs).name.rsplit("_seed", 1)[0] in info.more_seeds else ()
+    return tuple(TrialSpec(seed=seed, **kwargs) for seed in (*info.seeds, *extra))
 
 
 def _specs(name: str, scale: str) -> tuple[TrialSpec, ...]:
     if name == "table2":
-        curricula = CPU_TABLE2_CURRICULA if scale == "cpu" else TABLE2_CURRICULA
         return tuple(
             s
-            for c in curricula
+            for c in TABLE2_CURRICULA
             for s in _seeded(
                 scale,
-                curriculum=curriculum_config(c),
-                terrains=PROGRESSION_TERRAINS if c == "terrain_progression" else ("flat",),
+                curriculum=c,
+                terrains=PROGRESSION_TERRAINS if sampler_name(c) == "terrain_progression" else ("flat",),
             )
         )
     if name == "table3":
@@ -171,32 +212,63 @@ EXPERIMENTS = {
 
 
 def trials(
-    name: str, scale: str, out: Path, threads: int = 1, device: str = "cpu", backend: str = "cpu"
+    name: str,
+    scale: str,
+    out: Path,
+    threads: int = 1,
+    device: str = "cpu",
+    backend: str = "cpu",
+    runs: Path | None = None,
 ) -> list[Trial]:
-    """The trials of experiment ``name`` at ``scale``, their run folders under ``out/runs/<scale>/``; ``device``
-    trains PPO and the student, ``backend`` steps the physics (:mod:`hacl.envs.physics`)."""
+    """The trials of experiment ``name`` at ``scale``: run folders (checkpoints) under ``runs/<scale>/`` (default
+    ``out/runs``, then nothing is archived), and each finished run's small outputs archived under
+    ``out/runs/<scale>/<name>/``, one pool per scale that experiments share; ``device`` trains PPO and the
+    student, ``backend`` steps the physics. Ordered seed by seed, so that an interrupted sweep has every row's
+    first seed before any row's second."""
     config = SCALES[scale]
-    pool = Path(out).absolute() / "runs" / scale
-    result = []
-    for spec in _specs(name, scale):
-        terrain = TerrainConfig(kinds=spec.terrains)
-        env = EnvConfig(robot=spec.robot, num_envs=config.num_envs, terrain=terrain, backend=backend)
-        train = TrainConfig(
-            env=env,
-            curriculum=spec.curriculum,
-            grid=GridConfig(bins=spec.bins),
-            policy=PolicyConfig(hidden_dims=config.hidden_dims),
-            student=StudentConfig(hidden_dims=config.student_hidden_dims),
-            iterations=config.iterations,
-            save_interval=config.save_interval,
-            seed=spec.seed,
-            device=device,
-            log_dir=pool,
-            run_name=spec.name,
+    archive = Path(out).absolute() / "runs" / scale
+    pool = (Path(runs).absolute() if runs is not None else Path(out).absolute() / "runs") / scale
+    specs = sorted(_specs(name, scale), key=lambda spec: spec.seed)  # stable: rows keep their order within a seed
+    return [
+        Trial(
+            spec.name,
+            trial_config(spec, scale, pool, device, backend),
+            dataclasses.replace(config.evaluate, terrains=spec.evaluate_terrains),
+            threads,
+            config.evaluated_at,
+            None if pool == archive else archive / spec.name,
         )
-        evaluate = dataclasses.replace(config.evaluate, terrains=spec.evaluate_terrains)
-        result.append(Trial(spec.name, train, evaluate, threads))
-    return result
+        for spec in specs
+    ]
+
+
+def trial_config(spec: TrialSpec, scale: str, pool: Path, device: str = "cpu", backend: str = "cpu") -> TrainConfig:
+    """The scale's preset with only what ``spec`` varies changed (and the smoke scale's sizes)."""
+    config = SCALES[scale]
+    base = apply_preset(TrainConfig(), config.preset)
+    env = dataclasses.replace(
+        base.env, robot=spec.robot, terrain=dataclasses.replace(base.env.terrain, kinds=spec.terrains), backend=backend
+    )
+    grid = base.grid if spec.bins is None else dataclasses.replace(base.grid, bins=spec.bins)
+    policy, student = base.policy, base.student
+    if config.sizes is not None:
+        env = dataclasses.replace(env, num_envs=config.sizes.num_envs)
+        policy = dataclasses.replace(policy, hidden_dims=config.sizes.hidden_dims)
+        student = dataclasses.replace(student, hidden_dims=config.sizes.student_hidden_dims)
+    return dataclasses.replace(
+        base,
+        env=env,
+        curriculum=spec.curriculum,
+        grid=grid,
+        policy=policy,
+        student=student,
+        iterations=config.iterations,
+        save_interval=config.save_interval,
+        seed=spec.seed,
+        device=device,
+        log_dir=pool,
+        run_name=spec.name,
+    )
 
 
 def spec_of(trial_name: str, name: str, scale: str) -> TrialSpec:

@@ -13,7 +13,6 @@ from typing import Any
 
 import numpy as np
 
-from hacl.curricula.base import sampler_name
 from hacl.evaluation.report import top_speed
 from hacl.plotting import latest, series
 
@@ -45,6 +44,7 @@ class RunRecord:
 
     run: str
     curriculum: str
+    """The Table II row: the sampler, and for HACL the reading of eq. 7."""
     predictor: str
     robot: str
     bins: int
@@ -92,9 +92,11 @@ def _at(rows: list[dict[str, float]], vx: float = 0.0, wz: float = 0.0) -> dict[
     return next((r for r in rows if r["vx_command"] == vx and r["wz_command"] == wz), {})
 
 
-def run_record(name: str, spec: Any, evaluation: dict[str, Any], history: list[dict[str, float]]) -> RunRecord:
-    """The record of the trial ``name`` (``spec``: its :class:`~hacl.experiments.definitions.TrialSpec`) from its
-    ``eval.json`` contents and its training history."""
+def run_record(
+    name: str, spec: Any, evaluation: dict[str, Any], history: list[dict[str, float]], bins: int, row: str
+) -> RunRecord:
+    """The record of the trial ``name`` (``spec``: its :class:`~hacl.experiments.definitions.TrialSpec`; ``bins``: its
+    grid's cell count; ``row``: its Table II row) from its ``eval.json`` contents and its training history."""
     flat = next(iter(evaluation["results"].values()))["nominal"]
     vx_top = max(r["vx_command"] for r in flat)
     wz_top = max(r["wz_command"] for r in flat)
@@ -109,10 +111,10 @@ def run_record(name: str, spec: Any, evaluation: dict[str, Any], history: list[d
         )
     return RunRecord(
         run=name,
-        curriculum=sampler_name(spec.curriculum),
+        curriculum=row,
         predictor=getattr(spec.curriculum, "predictor", ""),
         robot=spec.robot,
-        bins=int(np.prod(spec.bins)),
+        bins=bins,
         seed=spec.seed,
         iterations=evaluation["iteration"],
         vx_command_top=vx_top,

@@ -28,9 +28,19 @@ from hacl.errors import HaclError
 from hacl.evaluation.statistics import finite_mean, summarise
 from hacl.experiments import definitions
 from hacl.experiments.records import RunRecord, run_record
-from hacl.experiments.sweep import LocalEngine, Outcome, RayEngine, Trial, commit, is_done, trained_at
+from hacl.experiments.sweep import (
+    LocalEngine,
+    Outcome,
+    RayEngine,
+    Trial,
+    evaluation_of,
+    history_of,
+    is_done,
+    trained_at,
+)
 from hacl.plotting import series, write_csv
-from hacl.training.run_folder import checkpoint_path, load_checkpoint
+from hacl.provenance import commit
+from hacl.training.config import TrainConfig
 
 GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum", "fig4": "bins", "morphology": "robot"}
 
@@ -42,6 +52,10 @@ class ExperimentConfig:
     scale: str = "smoke"
     """smoke (seconds, tests), cpu (hours on 2 cores), paper (the paper's size: a GPU box or a cluster)."""
     out: Path = Path("results")
+    runs: Path | None = None
+    """Where the run folders (checkpoints) go, one pool per scale (``<runs>/<scale>/<name>``); None: ``<out>/runs``.
+    Given, each finished run's small outputs are archived under ``<out>/runs/<scale>/<name>/`` (to commit), and an
+    archived run is never trained again."""
     engine: str = "local"
     """local (this machine) or ray (Ray Tune: a local Ray, or a cluster with --ray-address)."""
     workers: int = 1
@@ -82,18 +96,25 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     """Run (or finish) experiment ``name`` and write its results folder; returns that folder."""
     if name not in definitions.EXPERIMENTS:
         raise HaclError(f"unknown experiment '{name}' (known: {', '.join(definitions.EXPERIMENTS)})")
-    trials = definitions.trials(name, config.scale, config.out, config.threads_per_trial, config.device, config.backend)
+    trials = definitions.trials(
+        name, config.scale, config.out, config.threads_per_trial, config.device, config.backend, config.runs
+    )
     pending = [t for t in trials if not is_done(t)]
     start = time.perf_counter()
     outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}
     wall = time.perf_counter() - start
     out = Path(config.out) / name / config.scale
     out.mkdir(parents=True, exist_ok=True)
-    histories = {t.name: load_checkpoint(checkpoint_path(t.run_dir))["history"] for t in trials if is_done(t)}
+    histories = {t.name: history_of(t) for t in trials if is_done(t)}
     rows = [trial_record(name, config.scale, t, histories[t.name]) for t in trials if t.name in histories]
     failed = [o for o in outcomes.values() if not o.ok]
     write_csv(out / "results.csv", [r.csv_row() for r in rows])
-    (out / "table.md").write_text(table_markdown(name, config.scale, rows, failed, len(pending), wall))
+    done = [t for t in trials if is_done(t)]
+    commits = sorted({trained_at(t) for t in done})
+    table = table_markdown(name, config.scale, trials[0].train, rows, failed, len(pending), wall, commits)
+    if len(done) < len(trials):
+        table += f"\n{len(trials) - len(done)} of {len(trials)} runs pending: cells with fewer seeds are partial.\n"
+    (out / "table.md").write_text(table)
     plot_experiment(name, histories, rows, out)
     runs = {
         t.name: {
@@ -121,8 +142,9 @@ def _outcome(trial: Trial, outcomes: dict[str, Outcome]) -> dict[str, Any]:
 
 def trial_record(name: str, scale: str, trial: Trial, history: list[dict[str, float]]) -> RunRecord:
     """One run's record, from its spec and ``eval.json``."""
-    evaluation = json.loads((trial.run_dir / "eval" / "eval.json").read_text())
-    return run_record(trial.name, definitions.spec_of(trial.name, name, scale), evaluation, history)
+    spec = definitions.spec_of(trial.name, name, scale)
+    bins = int(np.prod(trial.train.grid.bins))
+    return run_record(trial.name, spec, evaluation_of(trial), history, bins, definitions.row_label(spec.curriculum))
 
 
 def grouped(records: list[RunRecord], key: str) -> dict[Any, list[RunRecord]]:
@@ -137,14 +159,25 @@ def _paper(value: Any, digits: int = 2) -> str:
 
 
 def table_markdown(
-    name: str, scale: str, rows: list[RunRecord], failed: list[Outcome], trained: int, wall: float
+    name: str,
+    scale: str,
+    example: TrainConfig,
+    rows: list[RunRecord],
+    failed: list[Outcome],
+    trained: int,
+    wall: float,
+    commits: list[str] = (),
 ) -> str:
+    """``example``: one trial's config (the sizes every run shares); ``commits``: what the runs trained at."""
     info = definitions.SCALES[scale]
+    seeds = sorted({*info.seeds, *info.extra_seeds})
+    trained_at_line = f"Runs trained at commit(s) {', '.join(commits)}. " if commits else ""
     lines = [
         f"# {definitions.EXPERIMENTS[name]}",
         "",
-        f"Scale `{scale}`: {info.description} ({info.num_envs} envs, {'-'.join(map(str, info.hidden_dims))} MLPs, "
-        f"{info.iterations} iterations, seeds {list(info.seeds)}). {trained} run(s) trained or finished by this "
+        f"Scale `{scale}`: {info.description} (preset `{info.preset}`: {example.env.num_envs} envs, "
+        f"{'-'.join(map(str, example.policy.hidden_dims))} MLPs, {info.iterations} iterations, seeds {seeds}). "
+        f"{trained_at_line}{trained} run(s) trained or finished by this "
         f"call in {wall / 60:.1f} min; the others were reused. Cells: mean ± 95 % CI over seeds (n). "
         "Evaluation: the student policy, deterministic, at fixed commands (`hacl eval`). Our S lies in [0, 1], "
         "higher is better, a fall scoring 0 for the rest of the episode (docs/evaluation.md); the paper's S is "

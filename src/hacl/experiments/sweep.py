@@ -10,11 +10,11 @@ engine ran them. A trial that raises is retried once, then reported as failed: n
 from __future__ import annotations
 
 import concurrent.futures
+import csv
 import dataclasses
 import json
 import multiprocessing
 import shutil
-import subprocess
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,13 +23,15 @@ from typing import Any
 import torch
 import yaml
 
+from hacl import provenance
 from hacl.curricula.base import build_config
 from hacl.errors import HaclError
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.report import evaluate_run
+from hacl.plotting import write_csv
 from hacl.serialization import plain
 from hacl.training.config import TrainConfig
-from hacl.training.run_folder import checkpoint_path, load_checkpoint
+from hacl.training.run_folder import checkpoint_path, iteration_name, load_checkpoint
 from hacl.training.runs import resume_training, run_training
 
 ATTEMPTS = 2
@@ -44,6 +46,10 @@ class Trial:
     evaluate: EvalConfig
     threads: int = 1
     """Torch and physics threads of the trial (not part of its identity: results do not depend on it)."""
+    evaluated_at: tuple[int, ...] = ()
+    """Iterations whose checkpoints are evaluated as well, each into ``eval_<iteration>/`` (learning curves)."""
+    archive: Path | None = None
+    """Where the finished run's small outputs are copied (:func:`archive_run`; to be committed), if anywhere."""
 
     @property
     def run_dir(self) -> Path:
@@ -55,6 +61,8 @@ class Trial:
             "train": plain(self.train),
             "evaluate": plain(self.evaluate),
             "threads": self.threads,
+            "evaluated_at": list(self.evaluated_at),
+            "archive": None if self.archive is None else str(self.archive),
         }
 
     @classmethod
@@ -64,6 +72,8 @@ class Trial:
             train=build_config(TrainConfig, data["train"], f"trial {data['name']}"),
             evaluate=build_config(EvalConfig, data["evaluate"], f"trial {data['name']}"),
             threads=int(data["threads"]),
+            evaluated_at=tuple(int(i) for i in data.get("evaluated_at", ())),
+            archive=None if data.get("archive") is None else Path(data["archive"]),
         )
 
 
@@ -75,31 +85,53 @@ class Outcome:
     error: str = ""
 
 
-def commit() -> str:
-    """The git commit of the code that ran (with a mark if the tree had changes), or why it is unknown."""
-    here = Path(__file__).parent
-    try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, check=True)
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=here,
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown (not a git checkout)"
-    return head.stdout.strip() + (" (with uncommitted changes)" if dirty.stdout.strip() else "")
-
-
 def trained_at(trial: Trial) -> str:
-    """The commit a trial's run was trained with (written once its first training invocation ended)."""
-    path = trial.run_dir / "commit.txt"
-    return path.read_text().strip() if path.exists() else "unknown"
+    """The commit (or commits, if resumed at others) a trial's run was trained with."""
+    return provenance.trained_at(trial.run_dir)
 
 
 def is_done(trial: Trial) -> bool:
-    return (trial.run_dir / "eval" / "eval.json").exists()
+    """Evaluated: in its archive (a committed result, never retrained) or in its run folder."""
+    return is_archived(trial) or (trial.run_dir / "eval" / "eval.json").exists()
+
+
+def is_archived(trial: Trial) -> bool:
+    return trial.archive is not None and (trial.archive / "eval" / "eval.json").exists()
+
+
+ARCHIVED = ("config.yaml", "report.md", provenance.COMMITS_FILE)
+HISTORY_CSV = "history.csv"
+"""In an archive: the run's per-iteration training and curriculum scalars (its checkpoint's history)."""
+
+
+def archive_run(trial: Trial) -> None:
+    """Copy what a finished trial's table needs and a reader checks (config, commits, report, evaluations and the
+    per-iteration history as CSV) from its run folder to ``trial.archive``; checkpoints stay behind."""
+    run_dir, archive = trial.run_dir, trial.archive
+    archive.mkdir(parents=True, exist_ok=True)
+    for name in ARCHIVED:
+        if (run_dir / name).exists():
+            shutil.copy2(run_dir / name, archive / name)
+    for folder in sorted(run_dir.glob("eval*")):
+        (archive / folder.name).mkdir(exist_ok=True)
+        for name in ("eval.json", "eval.md"):
+            if (folder / name).exists():
+                shutil.copy2(folder / name, archive / folder.name / name)
+    write_csv(archive / HISTORY_CSV, load_checkpoint(checkpoint_path(run_dir))["history"])
+
+
+def history_of(trial: Trial) -> list[dict[str, float]]:
+    """A done trial's per-iteration history: from its archive, else its checkpoint."""
+    if is_archived(trial):
+        with open(trial.archive / HISTORY_CSV, newline="") as f:
+            return [{k: float(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
+    return load_checkpoint(checkpoint_path(trial.run_dir))["history"]
+
+
+def evaluation_of(trial: Trial) -> dict[str, Any]:
+    """A done trial's ``eval.json``: from its archive, else its run folder."""
+    folder = trial.archive if is_archived(trial) else trial.run_dir
+    return json.loads((folder / "eval" / "eval.json").read_text())
 
 
 def run_trial(trial: Trial) -> dict[str, Any]:
@@ -109,7 +141,7 @@ def run_trial(trial: Trial) -> dict[str, Any]:
     if not Path(run_dir).is_absolute():
         raise HaclError(f"trial {trial.name}: run folders must be absolute paths, got {run_dir}")
     if is_done(trial):
-        return json.loads((run_dir / "eval" / "eval.json").read_text())
+        return evaluation_of(trial)
     train = dataclasses.replace(
         trial.train,
         env=dataclasses.replace(
@@ -127,10 +159,15 @@ def run_trial(trial: Trial) -> dict[str, Any]:
         if run_dir.exists():
             shutil.rmtree(run_dir)
         run_training(train)
-    stamp = run_dir / "commit.txt"
-    if not stamp.exists():  # written after training starts: a new run's folder must hold no file before
-        stamp.write_text(commit() + "\n")
-    return evaluate_run(run_dir, trial.evaluate)
+    for iteration in trial.evaluated_at:
+        out = run_dir / f"eval_{iteration}"
+        if iteration < train.iterations and not (out / "eval.json").exists():
+            at = dataclasses.replace(trial.evaluate, checkpoint=iteration_name(iteration))
+            evaluate_run(run_dir, at, out)
+    evaluation = evaluate_run(run_dir, trial.evaluate)
+    if trial.archive is not None:
+        archive_run(trial)
+    return evaluation
 
 
 def _identity(config: dict[str, Any]) -> dict[str, Any]:

@@ -6,6 +6,7 @@ import dataclasses
 from pathlib import Path
 
 from hacl.errors import HaclError, TrainingInterrupted
+from hacl.provenance import record_commit
 from hacl.training.config import TrainConfig
 from hacl.training.report import write_report
 from hacl.training.run_folder import config_from_checkpoint, load_checkpoint, prepare_run_dir, run_checkpoint
@@ -16,6 +17,7 @@ __all__ = ["Progress", "ProgressFn", "resume_training", "run_training"]
 
 def _train_and_report(trainer: Trainer, config: TrainConfig, run_dir: Path, progress_fn: ProgressFn | None) -> None:
     """Train to the end (or the budget, or a signal), then write the report; a signal ends in TrainingInterrupted."""
+    record_commit(run_dir, trainer.iteration)
     trainer.train(config.iterations, run_dir, progress_fn)
     write_report(run_dir, config, trainer.history)
     if trainer.stop_requested is not None:
