@@ -1,9 +1,9 @@
-"""HACL: the history-aware meta-sampler with HA-Greedy weights (paper section III, eqs. 3-10, 12).
+"""HACL: the history-aware meta-sampler with HA-Greedy weights (paper section III, eqs. 3-11).
 
 Each :meth:`update` is one step ``t`` of the paper:
 
 1. the predictor is trained on the new events, in time order, by one Adam step on the MSE between
-   observed and predicted ``[r_lin, r_ang]`` (eq. 12); its hidden state runs through the events (eq. 3);
+   observed and predicted ``[r_lin, r_ang]`` (eq. 11); its hidden state runs through the events (eq. 3);
 2. every active bin is scored from the latest hidden state, ``mu(b) = g(h, onehot(b))`` (eq. 5), and
    ``u(b) = alpha * r_lin_hat(b) + (1 - alpha) * r_ang_hat(b)`` (eq. 6);
 3. the weights move with ``u`` (eq. 7, by ``weight_rule``) and ``pi_meta`` normalises them (eq. 8);
@@ -63,7 +63,8 @@ class HACLConfig:
     kappa: float = 0.2
     """HA-Greedy step size (eq. 7: 0.2)."""
     eps: float = 1e-3
-    """Floor added to every active weight before normalising (eq. 8: 1e-3)."""
+    """Floor added to every active weight before normalising (eq. 8: 1e-3) under the paper and centered rules,
+    and the absolute ranking's; the spread ranking and the bump rule do not use it."""
     weight_rule: Literal["leaky", "paper", "centered", "bump"] = "leaky"
     """'leaky': w <- clip((1 - leak) w + kappa u, 0, 1), pi ranks bins by predicted return (default);
     'paper': eq. 7 as printed (weights only rise; pi turns uniform); 'centered': u minus its active mean;
@@ -113,7 +114,7 @@ class HACLConfig:
     bptt_length: int = 64
     """Events per truncated back-propagation window of a recurrent predictor."""
     learning_rate: float = 1e-3
-    """Adam step size of the predictor (eq. 12)."""
+    """Adam step size of the predictor (eq. 11)."""
     max_grad_norm: float = 1.0
     """Gradient-norm clip of the predictor's update."""
     expansion: ExpansionConfig = field(default_factory=ExpansionConfig)
@@ -167,7 +168,7 @@ class OnlinePredictor:
     @torch.inference_mode(False)
     @torch.enable_grad()
     def observe(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> float:
-        """One gradient step of eq. 12 over the events (truncated BPTT over this batch). Returns the loss.
+        """One gradient step of eq. 11 over the events (truncated BPTT over this batch). Returns the loss.
 
         Grad is switched on here on purpose: trainers (rsl-rl among them) step envs under
         ``torch.inference_mode()``, and the curriculum learns inside that step.
