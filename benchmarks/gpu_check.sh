@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The one prepared check for a CUDA machine (issue #14): the warp backend's parity tests on the GPU, the env
+# The one prepared check for a CUDA machine: the warp backend's parity tests on the GPU, the env
 # and training throughput at 1024/4096/8192 envs, then a paper-scale Go1 HACL run (4096 envs, 512-256-128,
 # up to 1500 iterations) for MINUTES minutes. Everything it prints also lands in $OUT (default gpu_check/).
 #

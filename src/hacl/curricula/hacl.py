@@ -79,15 +79,14 @@ class HACLConfig:
     """'spread' ranking: a bin one standard deviation above the active mean is drawn e^(1/T) as often."""
     temperature: float = 0.1
     """'absolute' ranking: pi ∝ (w + eps)^(1 / temperature); below 1 sharpens the ranking by predicted return
-    (0.1 was chosen on the Go1: it keeps pi_meta shaped after the box first grows, where 0.25 turned uniform)."""
+    (docs/curricula.md has how 0.1 was chosen)."""
     frontier_floor: float = 0.5
     """Leaky rule: an open frontier cell (where eq. 10 judges) is drawn at least this fraction as often as
     under uniform sampling of the box, whatever its predicted return."""
     uniform_share: float = 0.5
     """Leaky rule: this share of the draws is uniform over the active box (epsilon-greedy), the rest follows
-    the ranking, so that cells the policy cannot yet track are still trained on. Without it (0) a Go1 that
-    walks backward first had its ranking put 33-69 % of the draws on calm backward commands and 2-5 % on calm
-    forward ones, and tracked 1 m/s forward after 521 iterations; 0.5: after 196 (docs/curricula.md)."""
+    the ranking, so that cells the policy cannot yet track are still trained on (a greedy ranking starves the
+    forward cells of a Go1 that walks backward first: docs/curricula.md)."""
     axis_frontier_share: float = 0.1
     """Leaky rule: each growing axis's frontier cells together get at least this share of the draws (spread
     over them by volume), so that an axis whose frontier is a thin slice of a wide box (vx once wz has grown)

@@ -57,7 +57,7 @@ class NoiseConfig:
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """The batched velocity-tracking task (SPEC section 3)."""
+    """The batched velocity-tracking task: a quadruped follows (vx, vy, wz) commands the curriculum draws."""
 
     robot: str = "go1"
     """go1, go2 or mini_cheetah."""

@@ -1,6 +1,6 @@
 """Reward terms as small pure functions of batched arrays (one value per env).
 
-Terms and scales follow legged_gym and walk-these-ways (SPEC section 3). Each term returns its raw
+Terms and scales follow legged_gym and walk-these-ways. Each term returns its raw
 value; the env multiplies it by its scale and by the control period ``dt`` (as legged_gym does) and
 sums. Penalties return non-negative values and get negative scales.
 """
@@ -32,7 +32,7 @@ class RewardScales:
     policy short of a fast command by more than the kernel's width still gains by running (docs/training.md).
     None: the robot's ``RobotSpec.tracking_progress`` (the cpu preset; 1.0 for the Go1 only)."""
     tracking_sigma: float = 0.25
-    """sigma of the tracking kernels exp(-error^2 / sigma) (SPEC: 0.25)."""
+    """sigma of the tracking kernels exp(-error^2 / sigma) (legged_gym's 0.25)."""
     air_time_target: float = 0.5
     """Air time (s) that the feet_air_time term rewards beyond (legged_gym: 0.5)."""
     soft_dof_pos_limit: float = 0.9

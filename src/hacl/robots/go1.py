@@ -10,7 +10,7 @@ thigh and calf are this project's primitives (the sources use meshes or several 
 joints' damping is transcribed (menagerie's 1 / 2 / 2 N m s / rad, for its kp-100 servo that has no D term)
 but not used by default (``joint_damping=0``): the gains' source, mujoco_playground, replaces it by its Kd,
 as the paper's Isaac Gym PD on the Unitree URDF does, and on top of our kd it held the thighs at their torque
-limit from 6 m/s (docs/results.md, session 16).
+limit from 6 m/s (docs/training.md).
 
 Legs as data: the front-right leg is written out, the rear-right one differs by its hip (origin and
 link mirrored front to back, as in the sources), and the left legs are their mirror images. The

@@ -177,15 +177,13 @@ class TrainConfig:
 
 
 def _cpu_recipe(config: TrainConfig) -> TrainConfig:
-    """1024 envs and 256-128-64 MLPs for 2 cores, and the speed recipe measured in docs/training.md ("The cpu
-    preset's recipe"): the heading hold at gain 1.0 (legged_gym's 0.5 left 1.2 m of drift at 4 m/s), and a
-    command box for forward speed: backward at most 1 m/s and turns at most 2 rad/s (the paper's box spent
-    47 % of the draws backward and 38 % beyond 2 rad/s, 1 % on the fastest forward cells), same cell sizes.
-    The progress term is left to the robot (``RobotSpec.tracking_progress``): on for the Go1, which it made fast,
-    off for the Go2 and the Mini Cheetah, which lost their 10-minute 1 m/s bar with it (docs/training.md). From
-    iteration 300 every 5th rollout is the student's own (DAgger): it closed most of a student-teacher gap at 6 m/s.
-    The Go1's joint damping warms up over 400 iterations from menagerie's (the 1 m/s bar at 115-149 iterations
-    instead of 196-363; a no-op for the other robots, which keep their model's)."""
+    """1024 envs and 256-128-64 MLPs for 2 cores, and the recipe that reaches the paper's speeds (docs/training.md,
+    "The cpu preset's recipe", has the measurements behind each part): the heading hold at gain 1.0 (legged_gym's
+    0.5 drifts more at speed); a command box for forward speed, backward at most 1 m/s and turns at most 2 rad/s
+    with the paper's cell sizes (the paper's box spends most draws backward and on fast turns); the progress term
+    where the robot asks for it (``RobotSpec.tracking_progress``: the Go1); from iteration 300 every 5th rollout
+    the student's own (DAgger); and the Go1's joint damping warmed up over 400 iterations from menagerie's (it
+    learns to walk sooner; a no-op for robots that keep their model's damping)."""
     rewards = dataclasses.replace(config.env.rewards, tracking_progress=None)
     env = dataclasses.replace(config.env, num_envs=1024, heading_gain=1.0, rewards=rewards)
     policy = dataclasses.replace(config.policy, hidden_dims=(256, 128, 64))
