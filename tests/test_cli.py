@@ -4,11 +4,13 @@ import json
 import subprocess
 import sys
 
+import pytest
 import torch
 
 from hacl.cli import main
 
 
+@pytest.mark.integration
 def test_testbed_writes_table_plot_report_and_states(tmp_path):
     out = tmp_path / "tb"
     code = main(
@@ -42,6 +44,7 @@ def _run_cli(*args):
     return subprocess.run([sys.executable, "-m", "hacl.cli", *args], capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.integration
 def test_unknown_curriculum_is_one_line_and_exit_2(tmp_path):
     result = _run_cli("testbed", "--out", str(tmp_path / "x"), "--samplers", "hcal")
     assert result.returncode == 2
@@ -52,6 +55,7 @@ def test_unknown_curriculum_is_one_line_and_exit_2(tmp_path):
     assert not (tmp_path / "x").exists()  # nothing written
 
 
+@pytest.mark.integration
 def test_bad_option_and_impossible_grid_are_one_line(tmp_path):
     result = _run_cli("testbed", "--out", str(tmp_path / "x"), "--samplers", "hacl:predictor=transformer")
     assert result.returncode == 2 and "Traceback" not in result.stderr
@@ -61,6 +65,7 @@ def test_bad_option_and_impossible_grid_are_one_line(tmp_path):
     assert "Traceback" not in result.stderr
 
 
+@pytest.mark.integration
 def test_wrong_typed_curriculum_option_is_one_line_before_any_folder(tmp_path):
     """Issue 11: typed curriculum options are checked by the parser, before the run folder exists."""
     log_dir = tmp_path / "runs"
@@ -77,6 +82,7 @@ def test_wrong_typed_curriculum_option_is_one_line_before_any_folder(tmp_path):
     assert not log_dir.exists()
 
 
+@pytest.mark.integration
 def test_impossible_training_options_are_one_line_before_any_folder(tmp_path):
     """Issue 13: PPO, policy, env and run-name values that cannot train are refused by the parser."""
     log_dir = tmp_path / "runs"
@@ -96,6 +102,7 @@ def test_impossible_training_options_are_one_line_before_any_folder(tmp_path):
     assert not (tmp_path.parent / "escaped").exists()
 
 
+@pytest.mark.integration
 def test_unwritable_output_is_one_line(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")

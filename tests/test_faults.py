@@ -9,6 +9,7 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -83,6 +84,7 @@ def _reshaped(weights):
     return weights | {first: torch.zeros(3, 3)}
 
 
+@pytest.mark.integration
 def test_every_fault_is_one_line_nonzero_and_touches_nothing(finished_run):
     root = finished_run
     run = str(root / "run")
@@ -158,19 +160,35 @@ def test_a_full_disk_during_a_save_keeps_the_previous_checkpoint_and_no_partial_
     assert sorted(p.name for p in tmp_path.iterdir()) == ["last.pt"]
 
 
+def _read_in_background(stream) -> tuple[list[str], threading.Thread]:
+    """A list that fills with what ``stream`` yields, read by a daemon thread (so the test can watch it)."""
+    chunks: list[str] = []
+
+    def read() -> None:
+        for chunk in iter(lambda: stream.read(1), ""):
+            chunks.append(chunk)
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    return chunks, reader
+
+
+@pytest.mark.integration
 def test_ctrl_c_finishes_the_iteration_saves_and_resumes(tmp_path):
     args = [*TINY, "--iterations", "500", "--save-interval", "1000", "--log-dir", str(tmp_path), "--run-name", "r"]
     child = subprocess.Popen(
-        [sys.executable, "-m", "hacl.cli", "train", *args], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+        [sys.executable, "-m", "hacl.cli", "train", *args], stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True
     )
+    bar, reader = _read_in_background(child.stderr)
     try:
         deadline = time.time() + 120
-        while not list(tmp_path.glob("r/events.out.tfevents.*")):
+        while "it=2/500" not in "".join(bar):  # the progress bar: two iterations in, none checkpointed
             assert time.time() < deadline and child.poll() is None
             time.sleep(0.05)
-        time.sleep(2.0)  # a few iterations in, none checkpointed (save interval 1000)
         child.send_signal(signal.SIGINT)
-        _, stderr = child.communicate(timeout=120)
+        child.wait(timeout=120)
+        reader.join(timeout=10)  # the stream's end: everything the child wrote has been read
+        stderr = "".join(bar)
     finally:
         if child.poll() is None:
             child.kill()

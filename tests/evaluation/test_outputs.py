@@ -19,6 +19,8 @@ from hacl.evaluation.video import PlayConfig, play
 from hacl.training.policies import load_policies
 from hacl.training.run_folder import load_checkpoint
 
+pytestmark = pytest.mark.integration
+
 TINY_EVAL = EvalConfig(vx=(1.0, 2.3), wz=(1.0,), episodes=2, duration_s=1.5, steady_from_s=0.5)
 """2.3 m/s is not a float32 number: its episodes must still be found (the env holds commands in float32)."""
 

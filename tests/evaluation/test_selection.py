@@ -11,6 +11,8 @@ import torch
 from hacl.errors import HaclError
 from hacl.evaluation.selection import SelectConfig, scored_checkpoints, select_checkpoint, tracking_scores
 
+pytestmark = pytest.mark.integration
+
 TINY_SELECT = SelectConfig(vx=(1.0, 2.0), wz=(1.0,), episodes=2, duration_s=1.0, steady_from_s=0.4, every=2)
 
 

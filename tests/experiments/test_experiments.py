@@ -19,6 +19,8 @@ from hacl.experiments.run import GROUP_BY, ExperimentConfig, run_experiment
 from hacl.experiments.sweep import LocalEngine
 from hacl.training.config import TrainConfig, apply_preset
 
+pytestmark = pytest.mark.integration
+
 HEADER = {
     "table2": "| curriculum |",
     "table3": "| predictor |",

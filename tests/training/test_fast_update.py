@@ -1,11 +1,14 @@
 """The cheaper PPO update computes the very values rsl-rl's own does."""
 
+import pytest
 import torch
 
 from hacl.envs import EnvConfig
 from hacl.training.config import PolicyConfig, TrainConfig
 from hacl.training.fast_update import contiguous_mini_batches
 from hacl.training.trainer import Trainer
+
+pytestmark = pytest.mark.integration
 
 
 def test_contiguous_minibatches_equal_rsl_rls_gathers():

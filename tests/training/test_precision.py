@@ -3,11 +3,14 @@
 import copy
 import dataclasses
 
+import pytest
 import torch
 
 from hacl.envs import EnvConfig
 from hacl.training.config import PolicyConfig, TrainConfig
 from hacl.training.trainer import Trainer
+
+pytestmark = pytest.mark.integration
 
 SMALL = TrainConfig(env=EnvConfig(num_envs=64), policy=PolicyConfig(hidden_dims=(64, 32)), iterations=2)
 

@@ -2,11 +2,14 @@
 
 import dataclasses
 
+import pytest
 import torch
 
 from hacl.envs import EnvConfig
 from hacl.training.config import PolicyConfig, TrainConfig
 from hacl.training.trainer import Trainer
+
+pytestmark = pytest.mark.integration
 
 SMALL = TrainConfig(env=EnvConfig(num_envs=32), policy=PolicyConfig(hidden_dims=(32, 16)), iterations=2)
 

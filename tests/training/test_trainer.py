@@ -16,6 +16,8 @@ from hacl.training.run_folder import CHECKPOINT_FORMAT, config_from_checkpoint, 
 from hacl.training.runs import resume_training, run_training
 from hacl.training.trainer import Trainer
 
+pytestmark = pytest.mark.integration
+
 SMALL = TrainConfig(
     env=EnvConfig(num_envs=16), policy=PolicyConfig(hidden_dims=(32, 16)), iterations=4, save_interval=2
 )
