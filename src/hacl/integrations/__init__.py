@@ -1,0 +1,1 @@
+"""The curriculum library inside other engines: :mod:`hacl.integrations.mjlab` (imported only where mjlab is)."""

@@ -1,0 +1,87 @@
+"""HACL inside mjlab's Go1 velocity task, on Warp's CPU device (runs where mjlab is installed: .ci/run's mjlab venv)."""
+
+import dataclasses
+from collections import Counter
+
+import numpy as np
+import pytest
+import torch
+
+mjlab = pytest.importorskip("mjlab")
+
+from mjlab.envs import ManagerBasedRlEnv  # noqa: E402
+from mjlab.scripts.train import TrainConfig, launch_training  # noqa: E402
+from mjlab.tasks.registry import list_tasks, load_rl_cfg  # noqa: E402
+
+from hacl.integrations.mjlab import TASKS, CurriculumRunner, curriculum_terms, go1_flat_env_cfg  # noqa: E402
+
+pytestmark = pytest.mark.integration
+
+
+def _small_cfg(curriculum="hacl"):
+    cfg = go1_flat_env_cfg(curriculum)
+    cfg.scene.num_envs = 4
+    cfg.episode_length_s = 2.0
+    cfg.commands["twist"].resampling_time_range = (0.6, 1.2)  # segments end often: many events
+    return cfg
+
+
+def test_the_tasks_are_registered_through_the_entry_point():
+    assert set(TASKS.values()) <= set(list_tasks())
+
+
+def test_every_command_comes_from_the_sampler_and_every_segment_reaches_it_once():
+    env = ManagerBasedRlEnv(_small_cfg(), device="cpu")
+    term = curriculum_terms(env)["twist"]
+    sampler = term.sampler
+    drawn, events = [], []
+    sample, update = sampler.sample, sampler.update
+
+    def recording_sample(env_ids):
+        bins, commands = sample(env_ids)
+        low, high = sampler.grid.box_low(sampler.half_width), sampler.half_width
+        assert np.all(commands >= low - 1e-5) and np.all(commands <= high + 1e-5)  # inside the active box
+        drawn.extend(zip(bins.tolist(), map(tuple, commands.tolist()), strict=True))
+        return bins, commands
+
+    def recording_update(bins, r_lin, r_ang, env_step=None, episode_steps=None, commands=None):
+        events.extend(zip(np.asarray(bins).tolist(), map(tuple, np.asarray(commands).tolist()), strict=True))
+        assert np.all((np.asarray(r_lin) >= 0) & (np.asarray(r_lin) <= 1))
+        assert np.all((np.asarray(r_ang) >= 0) & (np.asarray(r_ang) <= 1))
+        update(bins, r_lin, r_ang, env_step, episode_steps, commands)
+
+    sampler.sample, sampler.update = recording_sample, recording_update
+    env.reset()
+    finished = 0
+    generator = torch.Generator().manual_seed(0)
+    for _ in range(250):
+        actions = 0.5 * torch.randn(env.num_envs, env.action_manager.total_action_dim, generator=generator)
+        _, _, terminated, timed_out, _ = env.step(actions)
+        finished += int((terminated | timed_out).sum())
+        np.testing.assert_allclose(term.command.numpy(), term.sampled.numpy())  # the policy sees the draw
+    assert finished >= 4 and len(events) >= finished  # every finished episode (and resample) was reported
+    counts = Counter(drawn)
+    assert all(counts[event] >= n for event, n in Counter(events).items())  # each event is a draw, once
+    assert sampler.num_episodes == len(events)
+    env.close()
+
+
+def test_a_short_mjlab_ppo_run_trains_saves_and_restores_the_sampler(tmp_path):
+    agent = dataclasses.replace(
+        load_rl_cfg(TASKS["hacl"]), max_iterations=3, num_steps_per_env=24, save_interval=1, logger="tensorboard"
+    )
+    args = TrainConfig(env=_small_cfg(), agent=agent, log_root=str(tmp_path), gpu_ids=None)
+    launch_training(TASKS["hacl"], args)
+    checkpoints = sorted(tmp_path.rglob("model_*.pt"))
+    assert checkpoints, "the run saved no checkpoint"
+    saved = torch.load(checkpoints[-1], weights_only=False)["infos"]["curricula"]["twist"]
+    assert saved["name"] == "hacl" and saved["counters"][1] > 0  # the sampler had seen episodes
+
+    env = ManagerBasedRlEnv(_small_cfg(), device="cpu")
+    from mjlab.rl import RslRlVecEnvWrapper
+
+    runner = CurriculumRunner(RslRlVecEnvWrapper(env), dataclasses.asdict(agent), str(tmp_path / "again"), "cpu")
+    runner.load(str(checkpoints[-1]))
+    restored = curriculum_terms(env)["twist"].sampler.state_dict()
+    assert restored["counters"] == saved["counters"]
+    env.close()
