@@ -50,6 +50,7 @@ def evaluate(
 
     if not runs:
         raise HaclError("hacl eval needs at least one run folder (e.g. runs/go1_hacl_seed0)")
+    _note_versions(runs)
     results = evaluate_runs(list(runs), config, out)
     for run, result in zip(runs, results, strict=True):
         where = out if out is not None and len(runs) == 1 else f"{run}/eval"
@@ -192,6 +193,16 @@ def _parse(config_class: type, args: list[str], default: object, prog: str) -> o
         raise HaclError(f"{title}: {message}" if message else title) from None
 
 
+def _note_versions(runs: list[Path] | tuple[Path, ...]) -> None:
+    """One line on stderr for each run last trained with other versions of mujoco, torch or rsl-rl-lib."""
+    from hacl.provenance import version_note
+
+    for run in runs:
+        note = version_note(Path(run))
+        if note is not None:
+            print(f"hacl: note: {note}", file=sys.stderr)
+
+
 def _pop_option(args: list[str], flag: str) -> str | None:
     if flag not in args:
         return None
@@ -275,6 +286,7 @@ def train(args: list[str]) -> None:
 
     try:
         if resume is not None:
+            _note_versions([Path(resume)])
             run_dir = resume_training(Path(resume), iterations, progress, max_minutes)
         else:
             run_dir = run_training(config, progress)

@@ -1,12 +1,16 @@
-"""Which code produced a result: the git commit of the package's checkout, and each run's record of it."""
+"""Which code produced a result: the git commit of the package's checkout, the versions of the libraries that
+decide what is learned, and each run's record of both."""
 
 from __future__ import annotations
 
 import subprocess
+from importlib import metadata
 from pathlib import Path
 
 COMMITS_FILE = "commits.txt"
-"""In a run folder: one line per training invocation, ``<iteration it started at> <commit>``."""
+"""In a run folder: one line per training invocation, ``<iteration it started at>\t<commit>\t<versions>``."""
+TRACKED = ("mujoco", "torch", "rsl-rl-lib")
+"""The libraries whose version is recorded with every training invocation: the physics, the maths, the PPO."""
 
 
 def commit() -> str:
@@ -26,17 +30,50 @@ def commit() -> str:
     return head.stdout.strip() + (" (with uncommitted changes)" if dirty.stdout.strip() else "")
 
 
+def versions() -> str:
+    """``mujoco=4.1.0 torch=2.13.0 rsl-rl-lib=5.5.2``: the installed versions of :data:`TRACKED`."""
+    found = []
+    for name in TRACKED:
+        try:
+            found.append(f"{name}={metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            found.append(f"{name}=none")
+    return " ".join(found)
+
+
 def record_commit(run_dir: Path, iteration: int) -> None:
-    """Append the commit that trains ``run_dir`` from ``iteration`` on (a resumed run gets one line per invocation)."""
+    """Append the commit and versions that train ``run_dir`` from ``iteration`` on (one line per invocation)."""
     with open(Path(run_dir) / COMMITS_FILE, "a") as f:
-        f.write(f"{iteration} {commit()}\n")
+        f.write(f"{iteration}\t{commit()}\t{versions()}\n")
+
+
+def _records(run_dir: Path) -> list[tuple[str, str]]:
+    """(commit, versions) of each recorded invocation ('' where a line predates the versions)."""
+    path = Path(run_dir) / COMMITS_FILE
+    if not path.exists():
+        return []
+    records = []
+    for line in path.read_text().splitlines():
+        if "\t" in line:
+            _, sha, recorded = [*line.split("\t"), ""][:3]
+            records.append((sha, recorded))
+        elif " " in line:  # written before the versions were: "<iteration> <commit>"
+            records.append((line.split(" ", 1)[1], ""))
+    return records
 
 
 def trained_at(run_dir: Path) -> str:
     """The commit a run was trained with; several, comma-separated, if its invocations differ; else 'unknown'."""
-    path = Path(run_dir) / COMMITS_FILE
-    if not path.exists():
+    records = _records(run_dir)
+    if not records:
         legacy = Path(run_dir) / "commit.txt"  # run folders written before every invocation was recorded
         return legacy.read_text().strip() if legacy.exists() else "unknown"
-    commits = [line.split(" ", 1)[1] for line in path.read_text().splitlines() if " " in line]
-    return ", ".join(dict.fromkeys(commits)) or "unknown"
+    return ", ".join(dict.fromkeys(sha for sha, _ in records))
+
+
+def version_note(run_dir: Path) -> str | None:
+    """One line when ``run_dir`` was last trained with other versions of :data:`TRACKED` than these, else None."""
+    recorded = [v for _, v in _records(run_dir) if v]
+    if not recorded or recorded[-1] == versions():
+        return None
+    return f"{run_dir} was trained with {recorded[-1]}; this install has {versions()}"
