@@ -42,3 +42,16 @@ def test_the_report_shows_each_metric_at_the_last_iteration_that_logged_it(tmp_p
     table = (tmp_path / "report.md").read_text()
     assert "| episode/r_lin | 0.750 |" in table and "| dagger/episode/r_lin | 0.500 |" in table
     assert "20 iterations" in table
+
+
+def test_the_report_opens_with_what_the_run_reached_and_where_it_came_from(tmp_path):
+    history = _history()
+    history[-1] |= {"episode/r_lin": 0.9, "curriculum/vy_max": 0.5, "curriculum/wz_max": 1.0}
+    write_report(tmp_path, apply_preset(TrainConfig(), "cpu"), history)
+    report = (tmp_path / "report.md").read_text()
+    # 20 iterations of 1024 envs x 24 steps, 10 minutes (perf/wall_s), the bar at iteration 10, the box at 6
+    assert "**20 iterations (0.5 M env steps) in 10.0 min of training; reached the 1 m/s bar at iteration 10;" in report
+    assert "command box vx/vy/wz 6/0.5/1" in report and "Trained at commit unknown" in report
+    assert "- entropy (norm.): H(pi) / log(active cells)" not in report  # only diagnostics the run logged
+    with (tmp_path / "training.csv").open() as f:
+        assert {"episode/return", "episode/length_s"} <= set(csv.DictReader(f).fieldnames)
