@@ -60,3 +60,21 @@ def test_fixed_schedule_is_judged_once_per_episode_length_and_widens_vx_only():
     every_axis = make_curriculum("fixed_schedule", grow_axes=("vx", "vy", "wz"))
     every_axis.update(*good)
     np.testing.assert_allclose(every_axis.half_width, np.minimum(c.grid.initial + 0.5, c.grid.limits))
+
+
+def _weighted_vx_cells(curriculum) -> int:
+    return len(np.unique(curriculum.grid.cell_low[curriculum.weights > 0][:, 0]))
+
+
+def test_grid_adaptive_with_margolis_initial_cells_and_draws():
+    """Margolis' own choices: the initial cells by their centre (set_to), commands anywhere in the cell."""
+    ours = make_curriculum("grid_adaptive")
+    margolis = make_curriculum("grid_adaptive", initial_cells="centre", commands_in="cell", seed=1)
+    assert _weighted_vx_cells(ours) == 4 and _weighted_vx_cells(margolis) == 2  # [-1, 1] on 0.7 m/s cells: meeting it, centred in it
+    _, commands = margolis.sample(4000)
+    assert np.abs(commands[:, 0]).max() > 0.69  # the whole cells [-0.7, 0.7], not their part in a box
+    assert np.abs(commands[:, 0]).max() <= 0.7 + 1e-6
+    p = margolis.probabilities()
+    np.testing.assert_allclose(p[margolis.weights > 0], 1 / (margolis.weights > 0).sum())  # w / sum(w)
+    _, ours_commands = ours.sample(4000)
+    assert np.abs(ours_commands[:, 0]).max() <= 1.0 + 1e-6  # ours stays inside the initial box

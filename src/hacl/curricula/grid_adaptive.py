@@ -23,12 +23,12 @@ grows through the neighbour bumps, not through eq. 10.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from scipy import ndimage
 
-from hacl.curricula.base import Curriculum, normalise, register, tensor
+from hacl.curricula.base import Curriculum, draw_bins, normalise, register, tensor
 from hacl.curricula.grid import CommandGrid
 from hacl.errors import HaclError
 
@@ -49,9 +49,20 @@ class GridAdaptiveConfig:
     local_range: tuple[float, float, float] = (0.75, 0.0, 0.55)
     """Neighbourhood half-size (vx m/s, vy m/s, wz rad/s) between bin centres (Margolis: 0.55 on ~0.5-wide
     bins; here 0.75 on vx to reach the adjacent 0.7 m/s cell, 0 on vy, which Margolis' grid lacks)."""
+    initial_cells: Literal["overlap", "centre"] = "overlap"
+    """The cells at weight 1 from the start: those that meet the initial box ('overlap', every sampler's rule
+    here), or those whose centre lies in it ('centre': Margolis' ``set_to``; 2 vx cells of [-1, 1] instead of 4)."""
+    commands_in: Literal["box", "cell"] = "box"
+    """Where a command lands: uniform in its cell ∩ the active box, cells drawn by weight x overlap ('box', eq. 9,
+    every sampler's rule here), or anywhere in its cell, cells drawn by weight alone ('cell': Margolis)."""
 
     def __post_init__(self) -> None:
         check_local_range(self.local_range, "grid_adaptive")
+        if self.initial_cells not in ("overlap", "centre") or self.commands_in not in ("box", "cell"):
+            raise HaclError(
+                "grid_adaptive.initial_cells must be 'overlap' or 'centre' and commands_in 'box' or 'cell', "
+                f"got {self.initial_cells!r} and {self.commands_in!r}"
+            )
         if not 0 < self.bump <= 1:
             raise HaclError(f"grid_adaptive.bump must lie in (0, 1], got {self.bump}")
 
@@ -61,9 +72,15 @@ class NeighbourBumps:
     within ``local_range`` of a successful bin's centre on every axis once per success; and the box that holds
     every weighted bin. Shared by ``grid_adaptive`` and HACL's ``weight_rule="bump"``."""
 
-    def __init__(self, grid: CommandGrid, local_range: tuple[float, float, float]) -> None:
+    def __init__(
+        self, grid: CommandGrid, local_range: tuple[float, float, float], initial_cells: str = "overlap"
+    ) -> None:
         self.grid = grid
-        self.initial_cells = grid.active_mask(grid.initial)
+        if initial_cells == "centre":
+            low = grid.box_low(grid.initial)
+            self.initial_cells = np.all((grid.centers >= low) & (grid.centers <= grid.initial), axis=1)
+        else:
+            self.initial_cells = grid.active_mask(grid.initial)
         # bin centres are a cell width apart: the neighbours within local_range are whole cells on each axis
         reach = np.floor(np.asarray(local_range) / grid.cell_width + 1e-9).astype(int)
         self._neighbourhood = np.ones(2 * reach + 1)
@@ -91,7 +108,7 @@ class GridAdaptive(Curriculum):
 
     def __init__(self, grid: CommandGrid, config: GridAdaptiveConfig, seed: int = 0) -> None:
         super().__init__(grid, config, seed)
-        self.bumps = NeighbourBumps(grid, config.local_range)
+        self.bumps = NeighbourBumps(grid, config.local_range, config.initial_cells)
         self.weights = self.bumps.initial_cells.astype(np.float64)
         self._half_width = grid.initial.copy()
 
@@ -100,7 +117,15 @@ class GridAdaptive(Curriculum):
         return self._half_width
 
     def probabilities(self) -> np.ndarray:
+        if self.config.commands_in == "cell":  # Margolis: p = w / sum(w), whatever part of the cell the box holds
+            return normalise(self.weights, self.grid.reachable.astype(np.float64))
         return normalise(self.weights, self.volume())
+
+    def _draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        if self.config.commands_in == "box":
+            return super()._draw(n)
+        bins = draw_bins(self.probabilities(), n, self.rng)
+        return bins, self.grid.sample_in_cells(bins, self.grid.limits, self.rng)  # the whole cell
 
     def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
         cfg = self.config
