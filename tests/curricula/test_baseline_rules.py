@@ -70,9 +70,8 @@ def test_grid_adaptive_with_margolis_initial_cells_and_draws():
     """Margolis' own choices: the initial cells by their centre (set_to), commands anywhere in the cell."""
     ours = make_curriculum("grid_adaptive")
     margolis = make_curriculum("grid_adaptive", initial_cells="centre", commands_in="cell", seed=1)
-    assert (
-        _weighted_vx_cells(ours) == 4 and _weighted_vx_cells(margolis) == 2
-    )  # [-1, 1] on 0.7 m/s cells: meeting it, centred in it
+    # [-1, 1] on 0.7 m/s cells: the cells meeting it, and those centred in it
+    assert _weighted_vx_cells(ours) == 4 and _weighted_vx_cells(margolis) == 2
     _, commands = margolis.sample(4000)
     assert np.abs(commands[:, 0]).max() > 0.69  # the whole cells [-0.7, 0.7], not their part in a box
     assert np.abs(commands[:, 0]).max() <= 0.7 + 1e-6
