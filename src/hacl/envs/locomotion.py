@@ -24,6 +24,7 @@ import torch
 from hacl.curricula.base import Curriculum
 from hacl.envs import observations as obs_terms
 from hacl.envs import terms
+from hacl.envs.buffers import Buffer, allocate, reset_episodes
 from hacl.envs.config import EnvConfig, with_robot_defaults
 from hacl.envs.episodes import curriculum_signal, episode_log
 from hacl.envs.heading import heading_correction, wrap_angle, yaw_angle
@@ -58,6 +59,29 @@ class StepResult:
     """Per switched-on reward term, its weighted reward (``scale x value x dt``) of each env."""
     terminations: dict[str, np.ndarray]
     """Per termination term (fell, tipped, nan_actions, blown_up), (n,) bool: whether it ended the env this step."""
+
+
+def env_buffers(latency_steps: int, history_length: int) -> tuple[Buffer, ...]:
+    """The env's per-env state (beside the physics state and the randomised parameters)."""
+    joints = (NUM_JOINTS,)
+    return (
+        Buffer("commands", (3,), reset=None, doc="each env's command from the curriculum (what it judges)"),
+        Buffer("heading_correction", reset=None, doc="turn rate the heading hold adds to the command (rad/s)"),
+        Buffer("target_heading", reset=None, doc="the heading the hold steers to (set to the spawn yaw)"),
+        Buffer("bins", dtype=np.int64, reset=None, doc="each env's command bin"),
+        Buffer("actions", joints),
+        Buffer("last_actions", joints),
+        Buffer("last_joint_vel", joints),
+        Buffer("action_history", (latency_steps, *joints), env_axis=1, doc="the last actions, newest first"),
+        Buffer("feet_air_time", (4,)),
+        Buffer("episode_step", dtype=np.int64, doc="control steps into the episode (time limit; staggered)"),
+        Buffer("steps_run", dtype=np.int64, doc="control steps actually run since the reset (episode means)"),
+        Buffer("episode_r_lin"),
+        Buffer("episode_r_ang"),
+        Buffer("episode_return"),
+        Buffer("episode_distance", doc="horizontal path walked this episode (m): what terrain levels judge"),
+        Buffer("history", (history_length, obs_terms.POLICY_DIM), reset=None, doc="the student's observations"),
+    )
 
 
 class LocomotionEnv:
@@ -104,33 +128,13 @@ class LocomotionEnv:
 
         self.terrain = TerrainLayout(model, terrain_geoms, self.physics.expand("geom_pos"), config.terrain)
         self.physics.set_const()
-        # Buffers.
-        self.commands = np.zeros((n, 3))
-        """(n, 3) each env's command from the curriculum (what it judges and evaluation reports)."""
-        self.heading_correction = np.zeros(n)
-        """(n,) turn rate the heading hold adds to the command (rad/s; see :attr:`policy_commands`)."""
-        self.target_heading = np.zeros(n)
-        self.bins = np.zeros(n, dtype=np.int64)
-        self.parameters = sample_parameters(config.randomization, n, self.rng, self.robot.total_mass)
-        self.actions = np.zeros((n, NUM_JOINTS))
-        self.last_actions = np.zeros((n, NUM_JOINTS))
-        self.last_joint_vel = np.zeros((n, NUM_JOINTS))
         self.latency_steps = max(config.randomization.max_latency_steps, 0) + 1
-        self.action_history = np.zeros((self.latency_steps, n, NUM_JOINTS))
-        self.feet_air_time = np.zeros((n, 4))
-        self.episode_step = np.zeros(n, dtype=np.int64)
-        """Control steps into the episode (for the time limit; staggered at start)."""
-        self.steps_run = np.zeros(n, dtype=np.int64)
-        """Control steps actually run since the last reset (for episode means)."""
-        self.episode_r_lin = np.zeros(n)
-        self.episode_r_ang = np.zeros(n)
-        self.episode_return = np.zeros(n)
-        self.episode_distance = np.zeros(n)
-        """Horizontal path length (m) walked this episode: what a terrain curriculum judges."""
+        self.buffers = env_buffers(self.latency_steps, config.history_length)
+        allocate(self, self.buffers, n)
+        self.parameters = sample_parameters(config.randomization, n, self.rng, self.robot.total_mass)
         self.step_count = 0
         self.timings: dict[str, float] = defaultdict(float)
         """Seconds spent per part of ``step`` since construction (physics, rewards, reset, observe)."""
-        self.history = np.zeros((n, config.history_length, obs_terms.POLICY_DIM))
         self.state = obs_terms.read_state(self.qpos, self.qvel)
         self.reset_envs(np.arange(n))
         self._hold_heading()
@@ -167,17 +171,7 @@ class LocomotionEnv:
             bins, commands = np.zeros(m, dtype=np.int64), np.zeros((m, 3))
         self.bins[ids], self.commands[ids] = bins, commands
 
-        self.actions[ids] = 0.0
-        self.last_actions[ids] = 0.0
-        self.last_joint_vel[ids] = 0.0
-        self.action_history[:, ids] = 0.0
-        self.feet_air_time[ids] = 0.0
-        self.episode_step[ids] = 0
-        self.steps_run[ids] = 0
-        self.episode_r_lin[ids] = 0.0
-        self.episode_r_ang[ids] = 0.0
-        self.episode_return[ids] = 0.0
-        self.episode_distance[ids] = 0.0
+        reset_episodes(self, self.buffers, ids)
 
     @property
     def terrain_level(self) -> np.ndarray:
@@ -398,26 +392,8 @@ class LocomotionEnv:
         }
 
     # ------------------------------------------------------------------ checkpoints
-    BUFFERS = (
-        "commands",
-        "heading_correction",
-        "target_heading",
-        "bins",
-        "parameters",
-        "actions",
-        "last_actions",
-        "last_joint_vel",
-        "action_history",
-        "feet_air_time",
-        "episode_step",
-        "steps_run",
-        "episode_r_lin",
-        "episode_r_ang",
-        "episode_return",
-        "episode_distance",
-        "terrain_level",
-        "history",
-    )
+    SAVED_BESIDE = ("parameters", "terrain_level")
+    """Saved with the declared buffers: the randomised parameters (drawn, not zeroed) and the terrain levels."""
     PHYSICS = ("qpos", "qvel", "ctrl", "qacc_warmstart", "time")
 
     def state_dict(self) -> dict:
@@ -428,7 +404,7 @@ class LocomotionEnv:
             "step_count": self.step_count,
             "rng": self.rng.bit_generator.state,
             "physics": {name: torch.from_numpy(np.array(self.physics.bind(name))) for name in self.PHYSICS},
-            "buffers": {name: torch.from_numpy(np.array(getattr(self, name))) for name in self.BUFFERS},
+            "buffers": {name: torch.from_numpy(np.array(getattr(self, name))) for name in self.saved_buffers},
             "observations": {k: torch.from_numpy(v.copy()) for k, v in self.observations.items()},
         }
 
@@ -447,6 +423,11 @@ class LocomotionEnv:
         self.rng.bit_generator.state = state["rng"]
         self.state = obs_terms.read_state(self.qpos, self.qvel)
         self.observations = {k: v.numpy().copy() for k, v in state["observations"].items()}
+
+    @property
+    def saved_buffers(self) -> tuple[str, ...]:
+        """Every per-env array a checkpoint holds, by name."""
+        return (*(b.name for b in self.buffers), *self.SAVED_BESIDE)
 
     @property
     def extrinsics_names(self) -> tuple[str, ...]:
