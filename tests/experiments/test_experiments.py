@@ -166,3 +166,13 @@ def test_an_hour_scale_trial_is_the_cpu_preset_with_only_what_the_experiment_var
             train = dataclasses.replace(train, env=dataclasses.replace(train.env, terrain=preset.env.terrain))
         changed = {f.name for f in dataclasses.fields(TrainConfig) if getattr(train, f.name) != getattr(preset, f.name)}
         assert changed <= varied, (trial.name, changed - varied)
+
+
+def test_max_runs_zero_writes_the_table_of_what_is_done_and_names_what_is_pending(tmp_path):
+    config = ExperimentConfig(scale="smoke", out=tmp_path / "results", runs=tmp_path / "pool", max_runs=1)
+    out = run_experiment("table3", config)
+    assert "1 run(s) trained" in (out / "table.md").read_text()
+    again = run_experiment("table3", dataclasses.replace(config, max_runs=0))
+    table = (again / "table.md").read_text()
+    assert "0 run(s) trained" in table and "**Pending**: 4 of 5 runs" in table
+    assert len(list((tmp_path / "pool" / "smoke").iterdir())) == 1  # nothing else was trained

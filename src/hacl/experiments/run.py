@@ -60,6 +60,9 @@ class ExperimentConfig:
     """local (this machine) or ray (Ray Tune: a local Ray, or a cluster with --ray-address)."""
     workers: int = 1
     """local: trials at once (each in its own process)."""
+    max_runs: int | None = None
+    """Train at most this many of the pending runs in this call (in order), then write the table from what is done;
+    0 writes the table alone. None: every pending run."""
     ray_address: str | None = None
     """ray: address of an existing cluster (e.g. ray://head:10001); None starts a local Ray."""
     ray_num_cpus: int | None = None
@@ -78,6 +81,8 @@ class ExperimentConfig:
             raise HaclError(f"unknown engine '{self.engine}' (known: local, ray)")
         if self.workers < 1 or self.cpus_per_trial < 1:
             raise HaclError("workers and cpus_per_trial must be >= 1")
+        if self.max_runs is not None and self.max_runs < 0:
+            raise HaclError(f"max_runs must be >= 0, got {self.max_runs}")
 
     @property
     def threads_per_trial(self) -> int:
@@ -99,7 +104,7 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     trials = definitions.trials(
         name, config.scale, config.out, config.threads_per_trial, config.device, config.backend, config.runs
     )
-    pending = [t for t in trials if not is_done(t)]
+    pending = [t for t in trials if not is_done(t)][: config.max_runs]
     start = time.perf_counter()
     outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}
     wall = time.perf_counter() - start
@@ -113,7 +118,7 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     commits = sorted({trained_at(t) for t in done})
     table = table_markdown(name, config.scale, trials[0].train, rows, failed, len(pending), wall, commits)
     if len(done) < len(trials):
-        table += f"\n{len(trials) - len(done)} of {len(trials)} runs pending: cells with fewer seeds are partial.\n"
+        table += pending_markdown(name, config.scale, [t for t in trials if not is_done(t)], len(trials))
     (out / "table.md").write_text(table)
     plot_experiment(name, histories, rows, out)
     runs = {
@@ -131,6 +136,24 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
             f"{len(failed)} run(s) failed after a retry ({', '.join(o.name for o in failed)}); see {out}/table.md"
         )
     return out
+
+
+def pending_markdown(name: str, scale: str, pending: list[Trial], total: int) -> str:
+    """How many runs each row still waits for (rows with none done are absent from the table above)."""
+    key = GROUP_BY.get(name)
+    counts: dict[str, int] = defaultdict(int)
+    for trial in pending:
+        spec = definitions.spec_of(trial.name, name, scale)
+        if key == "curriculum":
+            group = definitions.row_label(spec.curriculum)
+        elif key == "predictor":
+            group = getattr(spec.curriculum, "predictor", "")
+        else:
+            group = trial.name.rsplit("_seed", 1)[0]
+        counts[group] += 1
+    rows = ", ".join(f"{group} {n}" for group, n in counts.items())
+    partial = "cells with fewer seeds than the scale's are partial"
+    return f"\n**Pending**: {len(pending)} of {total} runs ({rows}); {partial}.\n"
 
 
 def _outcome(trial: Trial, outcomes: dict[str, Outcome]) -> dict[str, Any]:
