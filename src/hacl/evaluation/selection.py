@@ -1,7 +1,7 @@
 """``hacl select RUN``: a run's saved checkpoints scored on one fixed sweep, to choose the one to deploy.
 
 A student's speed near the edge of its command box moves by ~0.5 m/s from one checkpoint to the next
-(docs/results.md), so the last checkpoint is not always the best one. Every scored checkpoint runs the same
+(docs/log.md), so the last checkpoint is not always the best one. Every scored checkpoint runs the same
 commands on the same episodes; selection has its own evaluation seeds (1 by default, where ``hacl eval``'s
 default is 0) so that the episodes that pick a checkpoint are not the ones that then report it.
 """

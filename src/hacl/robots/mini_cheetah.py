@@ -16,7 +16,7 @@ Its policy starts with half rsl-rl's action noise (``init_action_std`` 0.5): und
 10 % at std 0.5 and none of the Go1s or Go2s at std 1.0 (DR on; benchmarks/action_noise_survival.py), so
 at 1.0 PPO learns that ending at once is the best it can do. Its step reward is clipped at 0
 (``only_positive_rewards``, legged_gym's default): at iteration 5 its penalties (dof_acc, ang_vel_xy: a light
-robot) were 3x its tracking rewards, and without the clip a 10-minute run stood still (docs/results.md).
+robot) were 3x its tracking rewards, and without the clip a 10-minute run stood still (docs/log.md).
 
 Legs as data: the front-right leg is written out, the rear-right one differs by its hip origin only
 (the sources use one hip link front and rear), and the left legs are their mirror images.
