@@ -294,6 +294,7 @@ def train(args: list[str]) -> None:
         for bar in bars:
             bar.close()
     print(f"run folder: {run_dir}  (report.md, training.png, checkpoints/last.pt, config.yaml, TensorBoard events)")
+    print(f"next: hacl eval {run_dir}  |  hacl play {run_dir} --vx 1 --video go1.mp4")
 
 
 def main(argv: list[str] | None = None) -> int:
