@@ -106,8 +106,8 @@ def test_a_failing_trial_is_retried_once_and_reported(tmp_path, monkeypatch):
 
     original = definitions.trials
 
-    def one_broken(name, scale, out, threads=1, device="cpu", backend="cpu"):
-        trials = original(name, scale, out, threads, device, backend)
+    def one_broken(name, scale, out, threads=1, device="cpu", backend="cpu", runs=None):
+        trials = original(name, scale, out, threads, device, backend, runs)
         broken = dataclasses.replace(trials[0].train, log_dir=Path("relative"))
         return [dataclasses.replace(trials[0], train=broken), *trials[1:2]]
 

@@ -25,9 +25,10 @@ def test_record_reads_the_top_commands_tracking_and_terrains():
     stairs = [_row(1.0, 0.0, 0.8, 1.0), _row(6.0, 0.0, 2.0, 0.0)]
     evaluation = {"iteration": 9, "results": {"flat": {"nominal": flat}, "stairs": {"nominal": stairs}}}
     history = [{"curriculum/vx_max": 1.0}, {"curriculum/vx_max": 2.5, "episode/r_lin": 0.8, "perf/wall_s": 120.0}]
-    record = run_record("go1_hacl_s0", TrialSpec(), evaluation, history)
+    record = run_record("go1_hacl_s0", TrialSpec(), evaluation, history, 4000, "hacl")
     assert (record.vx_command_top, record.vx_at_top, record.success_at_top) == (7.0, 3.0, 0.25)
     assert record.top_speed == 5.2  # the fastest command with success >= 0.5
+    assert (record.bins, record.curriculum) == (4000, "hacl")
     assert record.wz_at_top == 1.8 and record.vx_max_reached == 2.5 and record.train_minutes == 2.0
     assert record.tracking_at(6.0).vx_achieved == 5.2 and math.isnan(record.tracking_at(4.0).vx_achieved)
     assert record.terrain("stairs").top_speed == 0.8 and math.isnan(record.terrain("gaps").top_speed)
