@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import torch
 
+from hacl.envs.observations import POLICY_DIM
 from hacl.errors import HaclError
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.export import export_run
@@ -18,6 +19,7 @@ from hacl.evaluation.report import evaluate_run, evaluate_runs
 from hacl.evaluation.video import PlayConfig, play
 from hacl.training.policies import load_policies
 from hacl.training.run_folder import load_checkpoint
+from hacl.training.runs import resume_training
 
 pytestmark = pytest.mark.integration
 
@@ -83,6 +85,23 @@ def test_export_round_trip_matches_the_torch_policy(runs, tmp_path):
     np.testing.assert_allclose(session.run(None, {"history": history.numpy()})[0], expected, atol=1e-5)
     scripted = torch.jit.load(str(tmp_path / "policy.pt"))
     np.testing.assert_allclose(scripted(history).detach().numpy(), expected, atol=1e-5)
+
+
+def test_an_export_folder_is_a_policy_folder_eval_and_play_take_and_resume_refuses(runs, tmp_path):
+    folder = tmp_path / "policies" / "go1_hacl"
+    export_run(runs[0], folder)
+    slim = (folder / "checkpoints" / "last.pt").stat().st_size
+    assert slim < (runs[0] / "checkpoints" / "last.pt").stat().st_size  # no optimiser, critic or env state
+    original = load_policies(runs[0] / "checkpoints" / "last.pt")
+    again = load_policies(folder / "checkpoints" / "last.pt")
+    history = torch.randn(3, original.config.env.history_length * POLICY_DIM)
+    torch.testing.assert_close(again.student(history), original.student(history))
+    config = EvalConfig(vx=(1.0,), wz=(), episodes=1, duration_s=0.5, steady_from_s=0.2)
+    assert evaluate_runs([folder], config, tmp_path / "eval")[0]["iteration"] == original.iteration
+    assert play(folder, PlayConfig(vx=1.0, seconds=0.5))["seconds_run"] > 0
+    export_run(folder, tmp_path / "re-exported")  # an export of an export is the same policy
+    with pytest.raises(HaclError, match="exported policy, not a run to resume"):
+        resume_training(folder, iterations=10)
 
 
 def test_play_runs_and_renders_a_video(runs, tmp_path):

@@ -19,13 +19,22 @@ from typing import Any
 
 import numpy as np
 import torch
+import yaml
 
 from hacl.envs.observations import ANG_VEL_SCALE, COMMAND_SCALE, DOF_VEL_SCALE, POLICY_NAMES
 from hacl.errors import HaclError
 from hacl.robots import NUM_JOINTS, get_robot
-from hacl.serialization import make_output_folder
+from hacl.serialization import make_output_folder, plain
 from hacl.training.policies import example_observations, load_policies
-from hacl.training.run_folder import run_checkpoint
+from hacl.training.run_folder import (
+    CHECKPOINTS,
+    LAST,
+    checkpoint_path,
+    load_checkpoint,
+    policy_checkpoint,
+    run_checkpoint,
+    save_checkpoint,
+)
 
 TOLERANCE = 1e-5
 
@@ -71,13 +80,15 @@ def sidecar(policies, checkpoint: Path) -> dict[str, Any]:
     }
 
 
-EXPORTED = ("policy.pt", "policy.onnx", "policy.json")
+EXPORTED = ("policy.pt", "policy.onnx", "policy.json", f"{CHECKPOINTS}/{LAST}", "config.yaml")
+"""An export folder is also a policy folder: ``hacl eval``, ``play`` and ``export`` take it as they take a run."""
 
 
 def export_run(
     run_dir: Path, out: Path | None = None, checkpoint: str = "last.pt", force: bool = False
 ) -> dict[str, Any]:
-    """Write policy.pt (TorchScript), policy.onnx and policy.json into ``out`` (default RUN/export); an existing
+    """Write policy.pt (TorchScript), policy.onnx and policy.json into ``out`` (default RUN/export), and the policy's
+    slim checkpoint and config, so that ``out`` is a folder ``hacl eval`` and ``hacl play`` take; an existing
     export is overwritten only with ``force``."""
     path = run_checkpoint(run_dir, checkpoint)
     policies = load_policies(path)
@@ -111,6 +122,9 @@ def export_run(
     errors = check_exports(student, out / "policy.pt", out / "policy.onnx", example.shape[-1])
     info = sidecar(policies, path) | {"max_abs_error_vs_torch": errors}
     (out / "policy.json").write_text(json.dumps(info, indent=2) + "\n")
+    (out / CHECKPOINTS).mkdir(exist_ok=True)
+    save_checkpoint(policy_checkpoint(load_checkpoint(path)), checkpoint_path(out))
+    (out / "config.yaml").write_text(yaml.safe_dump(plain(policies.config), sort_keys=False))
     return info | {"out": str(out)}
 
 

@@ -59,6 +59,27 @@ CHECKPOINT_KEYS: dict[str, type | tuple[type, ...]] = {
     "history": list,
 }
 """Every top-level key of a checkpoint and the type its value must have."""
+POLICY_ONLY = "policy_only"
+"""Set in a policy folder's checkpoint (:func:`policy_checkpoint`): the student and teacher, nothing to resume."""
+
+
+def check_resumable(state: dict[str, Any], path: Path) -> None:
+    """One line if ``state`` is a policy folder's checkpoint, which holds nothing to resume from."""
+    if state.get(POLICY_ONLY):
+        raise HaclError(f"{path} holds an exported policy, not a run to resume (its optimiser and env are not kept)")
+
+
+def policy_checkpoint(state: dict[str, Any]) -> dict[str, Any]:
+    """A checkpoint with only what evaluation, video and export need (the teacher's actor, the student's
+    adaptation module, the config and the logged history): a few MB instead of the run's optimiser, critic,
+    curriculum and env state. Marked :data:`POLICY_ONLY`, so that a resume refuses it in one line."""
+    return state | {
+        "ppo": {"actor_state_dict": state["ppo"]["actor_state_dict"]},
+        "student": {"adaptation": state["student"]["adaptation"]},
+        "curriculum": {},
+        "env": {},
+        POLICY_ONLY: True,
+    }
 
 
 def checkpoint_path(run_dir: Path, name: str = LAST) -> Path:

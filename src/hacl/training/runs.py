@@ -9,7 +9,13 @@ from hacl.errors import HaclError, TrainingInterrupted
 from hacl.provenance import record_commit
 from hacl.training.config import TrainConfig
 from hacl.training.report import write_report
-from hacl.training.run_folder import config_from_checkpoint, load_checkpoint, prepare_run_dir, run_checkpoint
+from hacl.training.run_folder import (
+    check_resumable,
+    config_from_checkpoint,
+    load_checkpoint,
+    prepare_run_dir,
+    run_checkpoint,
+)
 from hacl.training.trainer import Progress, ProgressFn, Trainer
 
 __all__ = ["Progress", "ProgressFn", "resume_training", "run_training"]
@@ -46,6 +52,7 @@ def resume_training(
     run_dir = Path(run_dir)
     last = run_checkpoint(run_dir)
     state = load_checkpoint(last)
+    check_resumable(state, last)  # before any env is built
     saved = config_from_checkpoint(state, last)
     config = dataclasses.replace(
         saved,

@@ -41,6 +41,7 @@ from hacl.training.fast_update import use_fast_update
 from hacl.training.models import Distillation, StudentPolicy, TeacherActor, adaptation_module
 from hacl.training.run_folder import (
     CHECKPOINT_FORMAT,
+    check_resumable,
     checkpoint_path,
     curriculum_for,
     iteration_name,
@@ -191,6 +192,7 @@ class Trainer:
 
     def load(self, path: Path) -> None:
         state = load_checkpoint(path)
+        check_resumable(state, path)
         if state["robot"] != self.config.env.robot or state["policy_obs_dim"] != POLICY_DIM:
             raise HaclError(
                 f"{path} is for {state['robot']} with {state['policy_obs_dim']} policy observations, "
