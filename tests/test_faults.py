@@ -76,6 +76,9 @@ def finished_run(tmp_path_factory):
     (root / "a_file").write_text("not a folder")
     (root / "export").mkdir()
     (root / "export" / "policy.pt").write_bytes(b"an earlier export")
+    (root / "truncated" / "checkpoints").mkdir(parents=True)
+    checkpoint_path(root / "truncated").write_bytes(checkpoint_path(run).read_bytes()[:1000])
+    (root / "earlier.mp4").write_bytes(b"an earlier video")
     return root
 
 
@@ -160,6 +163,47 @@ def test_a_full_disk_during_a_save_keeps_the_previous_checkpoint_and_no_partial_
     assert sorted(p.name for p in tmp_path.iterdir()) == ["last.pt"]
 
 
+@pytest.mark.integration
+def test_round_two_faults_are_one_line_nonzero_and_touch_nothing(finished_run):
+    root = finished_run
+    run = str(root / "run")
+    logs = ["--log-dir", str(root)]
+    cases = [
+        (["eval", run, "--checkpoint", "../../../etc/passwd"], "has no checkpoint"),
+        (["export", run, "--out", str(root / "a_file")], "is a file"),
+        (["export", run, "--checkpoint", "missing.pt", "--out", str(root / "new_export")], "has no checkpoint"),
+        (["experiment", "table2", "--scale", "smoke", "--max-runs", "-1"], "max_runs must be >= 0"),
+        (["experiment", "table2", "--scale", "smoke", "--workers", "0"], "workers and cpus_per_trial"),
+        (["testbed", "--seeds", "0"], "seeds, num_envs and iterations must be >= 1"),
+        (["testbed", "--samplers", "nope"], "unknown curriculum 'nope'"),
+        (["select", run, "--every", "0"], "every must be >= 1"),
+        (["train", *TINY, *logs, "--iterations", "-5"], "iterations and save_interval must be >= 1"),
+        (["train", *TINY, *logs, "--seed", "abc"], "--seed"),
+        (["train", *TINY, *logs, "--grid.bins", "0", "10", "10"], "needs at least 1 cell"),
+        (
+            ["train", *TINY, *logs, "--curriculum.weight-rule", "bump", "--curriculum.local-range", "-1", "0", "0"],
+            "local_range",
+        ),
+        (
+            ["train", *TINY, *logs, "--curriculum", "grid_adaptive", "--curriculum.initial-cells", "middle"],
+            "initial-cells",
+        ),
+        (["play", run, "--wz", "nan"], "is not a command"),
+        (["eval", run, "--episodes", "0"], "episodes >= 1"),
+        (["eval", str(root / "truncated")], "not a readable hacl checkpoint"),
+        (["train", "--resume", str(root / "truncated"), "--iterations", "5"], "not a readable hacl checkpoint"),
+        (["play", run, "--video", str(root / "run" / "report.md")], "must end in .mp4 or .gif"),
+        (["play", run, "--video", str(root / "earlier.mp4")], "--overwrite"),
+    ]
+    before = _snapshot(root)
+    outcomes = _run_cases(cases)
+    for (args, says), (code, stderr) in zip(cases, outcomes, strict=True):
+        lines = stderr.strip().splitlines()
+        assert code not in (0, -1) and "Traceback" not in stderr, (args, stderr)
+        assert len(lines) == 1 and says in lines[0], (args, stderr)
+    assert _snapshot(root) == before and not (root / "new_export").exists()
+
+
 def _read_in_background(stream) -> tuple[list[str], threading.Thread]:
     """A list that fills with what ``stream`` yields, read by a daemon thread (so the test can watch it)."""
     chunks: list[str] = []
@@ -185,6 +229,14 @@ def test_ctrl_c_finishes_the_iteration_saves_and_resumes(tmp_path):
         while "it=2/500" not in "".join(bar):  # the progress bar: two iterations in, none checkpointed
             assert time.time() < deadline and child.poll() is None
             time.sleep(0.05)
+        second = subprocess.run(  # a second trainer on the same folder is refused while the first trains
+            [sys.executable, "-m", "hacl.cli", "train", "--resume", str(tmp_path / "r"), "--iterations", "600"],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert second.returncode == 2 and f"is being trained by process {child.pid}" in second.stderr
+        assert len(second.stderr.strip().splitlines()) == 1
         child.send_signal(signal.SIGINT)
         child.wait(timeout=120)
         reader.join(timeout=10)  # the stream's end: everything the child wrote has been read
@@ -196,6 +248,7 @@ def test_ctrl_c_finishes_the_iteration_saves_and_resumes(tmp_path):
     assert "Traceback" not in stderr and "hacl: interrupted: SIGINT at iteration" in stderr
     state = load_checkpoint(checkpoint_path(tmp_path / "r"))
     assert 1 <= state["iteration"] < 500 and (tmp_path / "r" / "report.md").exists()
+    assert not (tmp_path / "r" / ".training.pid").exists()  # released on the way out
     from hacl.cli import main
 
     assert main(["train", "--resume", str(tmp_path / "r"), "--iterations", str(state["iteration"] + 1)]) == 0

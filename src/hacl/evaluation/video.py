@@ -25,6 +25,9 @@ from hacl.serialization import file_in_the_way
 from hacl.training.policies import load_policies
 from hacl.training.run_folder import run_checkpoint
 
+VIDEO_FORMATS = (".mp4", ".gif")
+"""What ``hacl play --video`` writes: an MP4 (ffmpeg) or a looping GIF (pillow, for a README)."""
+
 NO_GL_HINT = (
     "no OpenGL backend for offscreen rendering ({error}); on Debian/Ubuntu `sudo apt install libegl1 libgl1` "
     "(EGL) or `sudo apt install libosmesa6` and MUJOCO_GL=osmesa; the rollout ran without a video"
@@ -45,11 +48,13 @@ class PlayConfig:
     policy: Literal["student", "teacher"] = "student"
     seed: int = 0
     video: Path | None = None
-    """Write an MP4 here (offscreen rendering)."""
+    """Write the video here (offscreen rendering): an MP4, or a looping GIF (``.gif``)."""
     width: int = 640
     height: int = 480
     fps: int = 25
     checkpoint: str = "last.pt"
+    overwrite: bool = False
+    """Replace a video that is already at ``video`` (otherwise it is refused, and kept)."""
 
     def __post_init__(self) -> None:
         check_commands("play", vx=(self.vx,), vy=(self.vy,), wz=(self.wz,))
@@ -65,6 +70,10 @@ class PlayConfig:
             blocker = file_in_the_way(self.video.parent)
             if blocker is not None or self.video.is_dir():
                 raise HaclError(f"play: cannot write the video {self.video}: {blocker or self.video} is in the way")
+            if self.video.suffix.lower() not in VIDEO_FORMATS:
+                raise HaclError(f"play: --video must end in {' or '.join(VIDEO_FORMATS)}, got {self.video.name}")
+            if self.video.exists() and not self.overwrite:
+                raise HaclError(f"play: {self.video} exists: pass --overwrite to replace it")
 
 
 def play(run_dir: Path, config: PlayConfig) -> dict[str, float]:
@@ -120,7 +129,10 @@ class _Frames:
         import imageio.v2 as imageio
 
         config.video.parent.mkdir(parents=True, exist_ok=True)
-        self.writer = imageio.get_writer(str(config.video), fps=config.fps, macro_block_size=1)
+        if config.video.suffix.lower() == ".gif":  # frame duration in ms, looping for ever
+            self.writer = imageio.get_writer(str(config.video), mode="I", duration=1000 / config.fps, loop=0)
+        else:
+            self.writer = imageio.get_writer(str(config.video), fps=config.fps, macro_block_size=1)
 
     def add(self) -> None:
         if self.writer is None:

@@ -12,6 +12,7 @@ checkpoint, and a failed save (a full disk) removes its partial file and keeps t
 from __future__ import annotations
 
 import contextlib
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -61,6 +62,44 @@ CHECKPOINT_KEYS: dict[str, type | tuple[type, ...]] = {
 """Every top-level key of a checkpoint and the type its value must have."""
 POLICY_ONLY = "policy_only"
 """Set in a policy folder's checkpoint (:func:`policy_checkpoint`): the student and teacher, nothing to resume."""
+
+
+TRAINING_LOCK = ".training.pid"
+"""In a run folder while a process trains it: that process's id (a second trainer on the folder is refused)."""
+
+
+@contextlib.contextmanager
+def training_lock(run_dir: Path):
+    """Hold ``run_dir`` for this process while it trains; one line if a live process already holds it (a lock
+    whose process has died is taken over)."""
+    check_not_training(run_dir)
+    path = Path(run_dir) / TRAINING_LOCK
+    path.write_text(f"{os.getpid()}\n")
+    try:
+        yield
+    finally:
+        path.unlink(missing_ok=True)
+
+
+def check_not_training(run_dir: Path) -> None:
+    """One line if another live process is training ``run_dir`` now."""
+    path = Path(run_dir) / TRAINING_LOCK
+    try:
+        pid = int(path.read_text().strip())
+    except (OSError, ValueError):
+        return
+    if pid == os.getpid():
+        return
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return  # that process is gone: the lock is stale
+    except PermissionError:
+        pass  # alive, someone else's
+    raise HaclError(
+        f"{run_dir} is being trained by process {pid}: wait for it or stop it (or delete {TRAINING_LOCK} if {pid} "
+        "is not a hacl training)"
+    )
 
 
 def check_resumable(state: dict[str, Any], path: Path) -> None:

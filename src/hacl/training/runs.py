@@ -10,11 +10,13 @@ from hacl.provenance import record_commit
 from hacl.training.config import TrainConfig
 from hacl.training.report import write_report
 from hacl.training.run_folder import (
+    check_not_training,
     check_resumable,
     config_from_checkpoint,
     load_checkpoint,
     prepare_run_dir,
     run_checkpoint,
+    training_lock,
 )
 from hacl.training.trainer import Progress, ProgressFn, Trainer
 
@@ -37,7 +39,8 @@ def run_training(config: TrainConfig, progress_fn: ProgressFn | None = None) -> 
     """``hacl train``: a new run folder with config, TensorBoard scalars, checkpoints and report.md."""
     trainer = Trainer(config)  # bad names and values fail here, before the run folder exists
     run_dir = prepare_run_dir(config, resume=False)
-    _train_and_report(trainer, config, run_dir, progress_fn)
+    with training_lock(run_dir):
+        _train_and_report(trainer, config, run_dir, progress_fn)
     return run_dir
 
 
@@ -50,6 +53,7 @@ def resume_training(
     """``hacl train --resume RUN``: continue RUN from checkpoints/last.pt to ``iterations`` (default: the run's),
     within ``max_minutes`` of this invocation (default: the run's budget, if it had one)."""
     run_dir = Path(run_dir)
+    check_not_training(run_dir)  # before anything else: its checkpoints may be mid-write
     last = run_checkpoint(run_dir)
     state = load_checkpoint(last)
     check_resumable(state, last)  # before any env is built
@@ -68,6 +72,7 @@ def resume_training(
         )
     trainer = Trainer(config)
     prepare_run_dir(config, resume=True)
-    trainer.load(last)
-    _train_and_report(trainer, config, run_dir, progress_fn)
+    with training_lock(run_dir):
+        trainer.load(last)
+        _train_and_report(trainer, config, run_dir, progress_fn)
     return run_dir
