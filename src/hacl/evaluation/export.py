@@ -46,7 +46,7 @@ def sidecar(policies, checkpoint: Path) -> dict[str, Any]:
     robot = get_robot(env.robot)
     return {
         "robot": robot.name,
-        "checkpoint": str(checkpoint),
+        "checkpoint": "/".join(Path(checkpoint).parts[-3:]),  # <run>/checkpoints/<file>: no machine's paths
         "iteration": policies.iteration,
         "input": {
             "name": "history",
@@ -124,7 +124,8 @@ def export_run(
     (out / "policy.json").write_text(json.dumps(info, indent=2) + "\n")
     (out / CHECKPOINTS).mkdir(exist_ok=True)
     save_checkpoint(policy_checkpoint(load_checkpoint(path)), checkpoint_path(out))
-    (out / "config.yaml").write_text(yaml.safe_dump(plain(policies.config), sort_keys=False))
+    config = plain(policies.config) | {"log_dir": "."}  # the folder that holds the run, not the machine's path
+    (out / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     return info | {"out": str(out)}
 
 

@@ -112,11 +112,15 @@ def archive_run(trial: Trial) -> None:
     for name in ARCHIVED:
         if (run_dir / name).exists():
             shutil.copy2(run_dir / name, archive / name)
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    config["log_dir"] = "."  # the folder that holds the run: no path of the machine it trained on
+    (archive / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     for folder in sorted(run_dir.glob("eval*")):
         (archive / folder.name).mkdir(exist_ok=True)
         for name in ("eval.json", "eval.md"):
-            if (folder / name).exists():
-                shutil.copy2(folder / name, archive / folder.name / name)
+            if (folder / name).exists():  # the run named as its folder, not by the machine's path
+                text = (folder / name).read_text().replace(str(run_dir), run_dir.name)
+                (archive / folder.name / name).write_text(text)
     write_csv(archive / HISTORY_CSV, load_checkpoint(checkpoint_path(run_dir))["history"])
 
 

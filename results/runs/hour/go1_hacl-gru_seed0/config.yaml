@@ -181,5 +181,5 @@ save_interval: 50
 seed: 0
 device: cpu
 update_precision: fp32
-log_dir: /root/hacl-runs/hour
+log_dir: .
 run_name: go1_hacl-gru_seed0
