@@ -123,9 +123,9 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     plot_experiment(name, histories, rows, out)
     runs = {
         t.name: {
-            "run_dir": str(t.run_dir),
+            "run_dir": t.name,  # under the scale's pool: no path of the machine it ran on
             "trained_at_commit": trained_at(t),
-            "config": t.to_plain(),
+            "config": _portable(t.to_plain()),
             "outcome": _outcome(t, outcomes),
         }
         for t in trials
@@ -154,6 +154,11 @@ def pending_markdown(name: str, scale: str, pending: list[Trial], total: int) ->
     rows = ", ".join(f"{group} {n}" for group, n in counts.items())
     partial = "cells with fewer seeds than the scale's are partial"
     return f"\n**Pending**: {len(pending)} of {total} runs ({rows}); {partial}.\n"
+
+
+def _portable(trial: dict[str, Any]) -> dict[str, Any]:
+    """A trial's plain config without the machine's paths (its pool and archive folders)."""
+    return trial | {"train": trial["train"] | {"log_dir": "."}, "archive": None if trial["archive"] is None else "."}
 
 
 def _outcome(trial: Trial, outcomes: dict[str, Outcome]) -> dict[str, Any]:
