@@ -52,6 +52,17 @@ def _run_cases(cases):
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
+def _assert_each_is_one_line_and_touches_nothing(root, cases):
+    """Every case exits non-zero with one line that says what it should, and no file under ``root`` changes."""
+    before = _snapshot(root)
+    outcomes = _run_cases(cases)
+    for (args, says), (code, stderr) in zip(cases, outcomes, strict=True):
+        lines = stderr.strip().splitlines()
+        assert code not in (0, -1) and "Traceback" not in stderr, (args, stderr)
+        assert len(lines) == 1 and says in lines[0], (args, stderr)
+    assert _snapshot(root) == before
+
+
 @pytest.fixture(scope="module")
 def finished_run(tmp_path_factory):
     """A 2-iteration run folder and damaged copies of its checkpoint."""
@@ -136,13 +147,7 @@ def test_every_fault_is_one_line_nonzero_and_touches_nothing(finished_run):
         # 8. misleading messages
         (["eval", str(root / "run" / "report.md")], "is not a run folder (it is a file)"),
     ]
-    before = _snapshot(root)
-    outcomes = _run_cases(cases)
-    for (args, says), (code, stderr) in zip(cases, outcomes, strict=True):
-        lines = stderr.strip().splitlines()
-        assert code not in (0, -1) and "Traceback" not in stderr, (args, stderr)
-        assert len(lines) == 1 and says in lines[0], (args, stderr)
-    assert _snapshot(root) == before
+    _assert_each_is_one_line_and_touches_nothing(root, cases)
     assert not (root.parent / "escaped").exists()
 
 
@@ -195,13 +200,8 @@ def test_round_two_faults_are_one_line_nonzero_and_touch_nothing(finished_run):
         (["play", run, "--video", str(root / "run" / "report.md")], "must end in .mp4 or .gif"),
         (["play", run, "--video", str(root / "earlier.mp4")], "--overwrite"),
     ]
-    before = _snapshot(root)
-    outcomes = _run_cases(cases)
-    for (args, says), (code, stderr) in zip(cases, outcomes, strict=True):
-        lines = stderr.strip().splitlines()
-        assert code not in (0, -1) and "Traceback" not in stderr, (args, stderr)
-        assert len(lines) == 1 and says in lines[0], (args, stderr)
-    assert _snapshot(root) == before and not (root / "new_export").exists()
+    _assert_each_is_one_line_and_touches_nothing(root, cases)
+    assert not (root / "new_export").exists()
 
 
 def _read_in_background(stream) -> tuple[list[str], threading.Thread]:
