@@ -31,7 +31,7 @@ def episode_log(
     """Statistics of the episodes that just ended (their commands, signals, lengths and returns)."""
     log = {}
     forward = (np.abs(commands[:, 0] - 1.0) < 0.3) & (np.abs(commands[:, 1]) < 0.3) & (np.abs(commands[:, 2]) < 0.5)
-    if forward.any():  # the learning bar of the issues: r_lin on forward commands of about 1 m/s
+    if forward.any():  # the 1 m/s learning bar: r_lin on forward commands of about 1 m/s
         log["episode/r_lin_forward_1ms"] = float(r_lin[forward].mean())
     fastest = commands[:, 0] >= 0.9 * fastest_vx
     if fastest_vx > 0 and fastest.any():
