@@ -29,6 +29,12 @@ def plain(value: Any) -> Any:
     return value
 
 
+def portable(train_config: dict[str, Any]) -> dict[str, Any]:
+    """A plain TrainConfig with ``log_dir`` as ``.`` (the folder that holds the run), for files that are committed
+    or shipped: they name no path of the machine the run trained on."""
+    return train_config | {"log_dir": "."}
+
+
 def file_in_the_way(path: Path) -> Path | None:
     """The first of ``path`` and its parents that exists but is not a folder (None if there is none)."""
     path = Path(path)

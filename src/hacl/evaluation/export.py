@@ -24,7 +24,7 @@ import yaml
 from hacl.envs.observations import ANG_VEL_SCALE, COMMAND_SCALE, DOF_VEL_SCALE, POLICY_NAMES
 from hacl.errors import HaclError
 from hacl.robots import NUM_JOINTS, get_robot
-from hacl.serialization import make_output_folder, plain
+from hacl.serialization import make_output_folder, plain, portable
 from hacl.training.policies import example_observations, load_policies
 from hacl.training.run_folder import (
     CHECKPOINTS,
@@ -124,8 +124,7 @@ def export_run(
     (out / "policy.json").write_text(json.dumps(info, indent=2) + "\n")
     (out / CHECKPOINTS).mkdir(exist_ok=True)
     save_checkpoint(policy_checkpoint(load_checkpoint(path)), checkpoint_path(out))
-    config = plain(policies.config) | {"log_dir": "."}  # the folder that holds the run, not the machine's path
-    (out / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    (out / "config.yaml").write_text(yaml.safe_dump(portable(plain(policies.config)), sort_keys=False))
     return info | {"out": str(out)}
 
 

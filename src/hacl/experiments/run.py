@@ -40,6 +40,7 @@ from hacl.experiments.sweep import (
 )
 from hacl.plotting import series, write_csv
 from hacl.provenance import commit
+from hacl.serialization import portable
 from hacl.training.config import TrainConfig
 
 GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum", "fig4": "bins", "morphology": "robot"}
@@ -125,7 +126,7 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
         t.name: {
             "run_dir": t.name,  # under the scale's pool: no path of the machine it ran on
             "trained_at_commit": trained_at(t),
-            "config": _portable(t.to_plain()),
+            "config": _portable_trial(t.to_plain()),
             "outcome": _outcome(t, outcomes),
         }
         for t in trials
@@ -156,9 +157,9 @@ def pending_markdown(name: str, scale: str, pending: list[Trial], total: int) ->
     return f"\n**Pending**: {len(pending)} of {total} runs ({rows}); {partial}.\n"
 
 
-def _portable(trial: dict[str, Any]) -> dict[str, Any]:
+def _portable_trial(trial: dict[str, Any]) -> dict[str, Any]:
     """A trial's plain config without the machine's paths (its pool and archive folders)."""
-    return trial | {"train": trial["train"] | {"log_dir": "."}, "archive": None if trial["archive"] is None else "."}
+    return trial | {"train": portable(trial["train"]), "archive": None if trial["archive"] is None else "."}
 
 
 def _outcome(trial: Trial, outcomes: dict[str, Outcome]) -> dict[str, Any]:

@@ -29,7 +29,7 @@ from hacl.errors import HaclError
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.report import evaluate_run
 from hacl.plotting import write_csv
-from hacl.serialization import plain
+from hacl.serialization import plain, portable
 from hacl.training.config import TrainConfig
 from hacl.training.run_folder import checkpoint_path, iteration_name, load_checkpoint
 from hacl.training.runs import resume_training, run_training
@@ -99,7 +99,8 @@ def is_archived(trial: Trial) -> bool:
     return trial.archive is not None and (trial.archive / "eval" / "eval.json").exists()
 
 
-ARCHIVED = ("config.yaml", "report.md", provenance.COMMITS_FILE)
+ARCHIVED = ("report.md", provenance.COMMITS_FILE)
+"""Copied as they are (the config is archived without the machine's paths)."""
 HISTORY_CSV = "history.csv"
 """In an archive: the run's per-iteration training and curriculum scalars (its checkpoint's history)."""
 
@@ -112,8 +113,7 @@ def archive_run(trial: Trial) -> None:
     for name in ARCHIVED:
         if (run_dir / name).exists():
             shutil.copy2(run_dir / name, archive / name)
-    config = yaml.safe_load((run_dir / "config.yaml").read_text())
-    config["log_dir"] = "."  # the folder that holds the run: no path of the machine it trained on
+    config = portable(yaml.safe_load((run_dir / "config.yaml").read_text()))
     (archive / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     for folder in sorted(run_dir.glob("eval*")):
         (archive / folder.name).mkdir(exist_ok=True)

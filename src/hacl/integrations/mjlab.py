@@ -98,8 +98,9 @@ class CurriculumVelocityCommand(UniformVelocityCommand):
         self.steps_run += 1
 
     def reset(self, env_ids: torch.Tensor | slice | None) -> dict[str, float]:
-        for name in STATS_LOGGED:  # the sampler's state as of this reset, reduced by the base class
-            self.metrics[f"curriculum/{name}"].fill_(float(self.sampler.stats()[name]))
+        stats = self.sampler.stats()  # the sampler's state as of this reset, reduced by the base class
+        for name in STATS_LOGGED:
+            self.metrics[f"curriculum/{name}"].fill_(float(stats[name]))
         self._resetting = True
         try:
             return super().reset(env_ids)
