@@ -14,12 +14,13 @@ TRACKED = ("mujoco", "torch", "rsl-rl-lib")
 
 
 def commit() -> str:
-    """The git commit of the code that runs (with a mark if the tree has changes), or why it is unknown."""
+    """The git commit of the code that runs (marked if the package's files have changes: results and docs
+    written beside it do not count), or why it is unknown."""
     here = Path(__file__).parent
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, check=True)
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", "."],  # the package's own files
             cwd=here,
             capture_output=True,
             text=True,
