@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from hacl.errors import HaclError
+from hacl.errors import HaclError, TrainingInterrupted
 from hacl.experiments import definitions
 from hacl.experiments.run import GROUP_BY, ExperimentConfig, run_experiment
 from hacl.experiments.sweep import LocalEngine
@@ -115,6 +115,22 @@ def test_a_failing_trial_is_retried_once_and_reported(tmp_path, monkeypatch):
     with pytest.raises(HaclError, match="1 run\\(s\\) failed"):
         run_experiment("table2", ExperimentConfig(scale="smoke", out=tmp_path))
     assert "## Failed runs" in (tmp_path / "table2" / "smoke" / "table.md").read_text()
+
+
+def test_a_signal_stops_the_sweep_instead_of_counting_as_a_failed_attempt(tmp_path, monkeypatch):
+    from hacl.experiments import sweep
+
+    started = []
+
+    def interrupted(trial):
+        started.append(trial.name)
+        raise TrainingInterrupted("SIGTERM at iteration 3: checkpoint and report written")
+
+    monkeypatch.setattr(sweep, "run_trial", interrupted)
+    trials = definitions.trials("table2", "smoke", tmp_path)[:2]
+    with pytest.raises(TrainingInterrupted):
+        LocalEngine().run(trials)
+    assert started == [trials[0].name]  # neither retried nor followed by the next trial
 
 
 def test_a_crashed_trial_is_recorded_by_its_exception_and_place():

@@ -25,7 +25,7 @@ import yaml
 
 from hacl import provenance
 from hacl.curricula.base import build_config
-from hacl.errors import HaclError
+from hacl.errors import HaclError, TrainingInterrupted
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.report import evaluate_run
 from hacl.plotting import write_csv
@@ -194,12 +194,15 @@ def failure_line(err: BaseException) -> str:
 
 
 def _attempt(trial: Trial) -> Outcome:
-    """Run a trial with one retry; the error of the last attempt is kept."""
+    """Run a trial with one retry; the error of the last attempt is kept. A signal (Ctrl-C, SIGTERM) is not a
+    failure: it stops the sweep, with the trial's checkpoint written for the next invocation to resume."""
     error = ""
     for attempt in range(1, ATTEMPTS + 1):
         try:
             run_trial(trial)
             return Outcome(trial.name, True, attempt)
+        except TrainingInterrupted:
+            raise
         except Exception as err:  # a trial's failure must not stop the sweep: it is reported instead
             error = failure_line(err)
     return Outcome(trial.name, False, ATTEMPTS, error)
