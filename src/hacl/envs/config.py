@@ -33,6 +33,7 @@ class SolverConfig:
     joint_frictionloss: bool = True
     """Keep the joints' dry friction (0.2 N m, published in the robots' models); off steps ~1.45x faster."""
     integrator: Literal["implicitfast", "euler"] = "implicitfast"
+    """MuJoCo's integrator: implicitfast is stable with the joints' damping at 5 ms, euler is MuJoCo's default."""
     nthread: int = 0
     """Threads of the batched stepper (0: every core)."""
 
@@ -50,9 +51,13 @@ class NoiseConfig:
     level: float = 1.0
     """Multiplier of every scale below (0: no noise)."""
     gravity: float = 0.05
+    """Noise of the projected gravity (unit vector)."""
     dof_pos: float = 0.01
+    """Noise of the joint positions (rad)."""
     dof_vel: float = 1.5
+    """Noise of the joint velocities (rad/s)."""
     ang_vel: float = 0.2
+    """Noise of the trunk's angular velocity (rad/s)."""
 
 
 @dataclass(frozen=True)
@@ -65,11 +70,13 @@ class EnvConfig:
     """An MJCF of a 12-joint quadruped to use instead of the built robot (e.g. a menagerie checkout's
     unitree_go1/go1.xml); `robot` still gives the pose, gains and limits. See robots.build.load_robot_xml."""
     num_envs: int = 4096
+    """Robots simulated side by side (the paper's 4096; the cpu preset's 1024)."""
     sim_dt: float = 0.005
     """Physics step (s): 5 ms."""
     decimation: int = 4
     """Physics steps per policy step: 4 x 5 ms = 50 Hz."""
     episode_length_s: float = 20.0
+    """Longest episode (s); an episode also ends when the robot falls."""
     command_resample_s: float | None = None
     """Resample commands mid-episode every this many seconds; None: once per episode (the paper's bins)."""
     stagger_episodes: bool = True
@@ -105,6 +112,7 @@ class EnvConfig:
     history_length: int = 15
     """Policy observations stacked in the student's history group."""
     seed: int = 0
+    """Seed of the env's randomness (training sets it to the run's seed)."""
     backend: Literal["cpu", "warp"] = "cpu"
     """Physics engine: 'cpu' (mujoco.batch, MuJoCo's C engine on the CPU's threads) or 'warp' (MuJoCo Warp on a
     GPU or Warp's CPU device; pip install -e ".[gpu]"). See hacl.envs.physics."""

@@ -51,9 +51,14 @@ COM_OFFSET = slice(COLUMN["com_x"], COLUMN["com_z"] + 1)
 
 @dataclass(frozen=True)
 class RandomizationConfig:
+    """Domain randomisation, drawn per env at each reset (ranges are (low, high), uniform)."""
+
     enabled: bool = True
+    """False: every env keeps the nominal model (evaluation of the nominal robot)."""
     friction: tuple[float, float] = (0.5, 1.25)
+    """Ground friction coefficient."""
     restitution: tuple[float, float] = (0.0, 0.5)
+    """Bounce of the feet, mapped to their contacts' damping ratio 1 - e (MuJoCo has no restitution)."""
     added_mass: tuple[float, float] = (-1.0, 3.0)
     """kg added to the trunk of a robot as heavy as the Go1 (walk-these-ways' range); see mass_relative."""
     mass_relative: bool = True
@@ -63,8 +68,11 @@ class RandomizationConfig:
     com_offset: float = 0.05
     """Largest shift of the trunk's COM per axis (m)."""
     motor_strength: tuple[float, float] = (0.9, 1.1)
+    """Factor on every joint's torque."""
     kp_factor: tuple[float, float] = (0.9, 1.1)
+    """Factor on the PD's stiffness kp."""
     kd_factor: tuple[float, float] = (0.9, 1.1)
+    """Factor on the PD's damping kd."""
     max_latency_steps: int = 1
     """Largest action delay, in control steps (20 ms each)."""
     min_latency_steps: int = 0

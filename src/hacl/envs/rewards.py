@@ -17,16 +17,27 @@ class RewardScales:
     """Scales of the reward terms (legged_gym / walk-these-ways defaults); 0 switches a term off."""
 
     tracking_lin_vel: float = 1.0
+    """exp(-|v_cmd_xy - v_xy|^2 / sigma): the planar velocity tracked (r_lin)."""
     tracking_ang_vel: float = 0.5
+    """exp(-(w_cmd - w_z)^2 / sigma): the turn rate tracked (r_ang)."""
     lin_vel_z: float = -2.0
+    """The trunk's vertical velocity squared."""
     ang_vel_xy: float = -0.05
+    """The trunk's roll and pitch rates squared."""
     orientation: float = -5.0
+    """The trunk's tilt: projected gravity's horizontal part squared."""
     torques: float = -1e-4
+    """Joint torques squared."""
     dof_acc: float = -2.5e-7
+    """Joint accelerations squared."""
     action_rate: float = -0.01
+    """Change of the action between policy steps, squared."""
     collision: float = -1.0
+    """Non-foot bodies (trunk, thighs) touching the ground, counted."""
     dof_pos_limits: float = -10.0
+    """How far joints go beyond soft_dof_pos_limit of their range."""
     feet_air_time: float = 1.0
+    """Each foot's air time beyond air_time_target, paid at touch-down while the command moves."""
     tracking_progress: float | None = 0.0
     """Not in the paper (0): pays the share of the commanded speed reached along its direction, so that a
     policy short of a fast command by more than the kernel's width still gains by running (docs/training.md).

@@ -24,17 +24,29 @@ class PPOConfig:
     """rsl-rl PPO hyper-parameters (rapid-locomotion / legged_gym defaults)."""
 
     num_steps_per_env: int = 24
+    """Rollout length: policy steps per env per iteration (24 x 20 ms = 0.48 s)."""
     num_learning_epochs: int = 5
+    """Passes over each rollout per update."""
     num_mini_batches: int = 4
+    """Minibatches per epoch (each of num_envs x num_steps_per_env / num_mini_batches transitions)."""
     learning_rate: float = 1e-3
+    """Adam's step size (the start value under the adaptive schedule)."""
     schedule: Literal["adaptive", "fixed"] = "adaptive"
+    """'adaptive': the step size follows the policy's KL divergence towards ``desired_kl``; 'fixed': constant."""
     desired_kl: float = 0.01
+    """The KL divergence per update the adaptive schedule aims at."""
     gamma: float = 0.99
+    """Discount factor."""
     lam: float = 0.95
+    """GAE's lambda."""
     clip_param: float = 0.2
+    """PPO's ratio clip (and the value function's)."""
     entropy_coef: float = 0.01
+    """Weight of the policy's entropy bonus in the loss."""
     value_loss_coef: float = 1.0
+    """Weight of the value loss in the loss."""
     max_grad_norm: float = 1.0
+    """Gradients are clipped to this global norm."""
 
     def __post_init__(self) -> None:
         if min(self.num_steps_per_env, self.num_learning_epochs, self.num_mini_batches) < 1:
@@ -55,6 +67,7 @@ class PolicyConfig:
     """Actor-critic MLPs (the paper's: 512-256-128)."""
 
     hidden_dims: tuple[int, ...] = (512, 256, 128)
+    """Hidden layer sizes of the actor and of the critic."""
     activation: Literal[
         "elu", "selu", "relu", "crelu", "lrelu", "tanh", "sigmoid", "softplus", "gelu", "swish", "mish", "identity"
     ] = "elu"
@@ -63,6 +76,7 @@ class PolicyConfig:
     """Initial action std of the Gaussian policy; None: the robot's ``init_action_std`` (1.0 for the Go1 and
     Go2, rsl-rl's default; 0.5 for the Mini Cheetah)."""
     obs_normalization: bool = True
+    """Normalise the actor's and the critic's inputs by running mean and std (rsl-rl's)."""
     encoder_hidden_dims: tuple[int, ...] = (64, 32)
     """The teacher's privileged encoder e(extrinsics) (13 inputs)."""
     latent_dim: int = 8
@@ -75,9 +89,13 @@ class StudentConfig:
     rollouts the student drives itself (DAgger, as in RMA's second phase)."""
 
     hidden_dims: tuple[int, ...] = (128, 64)
+    """Hidden layer sizes of the adaptation module (proprioceptive history -> latent)."""
     learning_rate: float = 1e-3
+    """Adam's step size for the adaptation module."""
     num_learning_epochs: int = 1
+    """Passes over each rollout per student update."""
     num_mini_batches: int = 4
+    """Minibatches per student epoch."""
     dagger_interval: int = 0
     """0: never; N >= 2: from ``dagger_start`` on, every N-th iteration the student drives the rollout
     (deterministic, as deployed) and only the adaptation module learns, on the states its own errors lead to,
@@ -117,17 +135,20 @@ class TrainConfig:
     walk in fewer iterations, the undamped one runs faster (docs/training.md). 0: off, the paper's; a no-op for a
     robot whose damping is the model's."""
     iterations: int = 1500
+    """PPO iterations to train (each num_envs x ppo.num_steps_per_env env steps); a resume trains up to it."""
     max_minutes: float | None = None
     """Wall-clock budget of one invocation: stop (checkpoint, report) after the iteration that exceeds it."""
     save_interval: int = 50
     """Iterations between checkpoints (the last iteration is always saved)."""
     seed: int = 0
+    """Seeds torch, the curriculum and the env: a run at a fixed seed and thread count repeats bit for bit."""
     device: str = "cpu"
     """Where PPO and the student train ("cuda", "cuda:1"); the physics and the curriculum stay on the CPU."""
     update_precision: Literal["fp32", "bf16"] = "fp32"
     """'bf16': the PPO and student updates run under bfloat16 autocast (matrix products in bf16, weights,
     optimiser state and rollout in fp32); docs/training.md has what it buys and its loss check."""
     log_dir: Path = Path("runs")
+    """The folder the run folder is made in."""
     run_name: str | None = None
     """Folder name under log_dir; default: <robot>_<curriculum>_seed<seed>."""
 

@@ -1,0 +1,37 @@
+"""Every option of `hacl train` says what it is: its help line is more than its default."""
+
+import contextlib
+import io
+import itertools
+
+import pytest
+
+from hacl.cli import main
+from hacl.curricula import CURRICULA
+from hacl.training.config import TRAINING_CURRICULA
+
+
+def _help_of_each_option(args: list[str], monkeypatch) -> dict[str, str]:
+    """Each option of a help page and the first line below it (its help, or only its default)."""
+    monkeypatch.setenv("COLUMNS", "100")  # one column: each option's help on the lines below it
+    captured = io.StringIO()
+    with contextlib.redirect_stdout(captured), pytest.raises(SystemExit):
+        main(args)
+    assert captured.getvalue().startswith("usage: hacl train"), captured.getvalue()[:400]
+    lines = [line.strip(" │") for line in captured.getvalue().splitlines()]
+    return {a.split()[0].rstrip(","): b for a, b in itertools.pairwise(lines) if a.startswith("--")}
+
+
+def _without_help(options: dict[str, str]) -> list[str]:
+    return [name for name, below in options.items() if below.startswith("(default")]
+
+
+def test_every_train_option_has_a_help_line(monkeypatch):
+    options = _help_of_each_option(["train", "--help-config"], monkeypatch)
+    assert {"--iterations", "--seed", "--log-dir", "--ppo.learning-rate", "--env.num-envs"} <= set(options)
+    assert _without_help(options) == []
+
+
+@pytest.mark.parametrize("name", [n for n in sorted(CURRICULA) if n in TRAINING_CURRICULA])
+def test_every_curriculum_option_has_a_help_line(name, monkeypatch):
+    assert _without_help(_help_of_each_option(["train", "--curriculum", name, "--help-config"], monkeypatch)) == []
