@@ -65,6 +65,7 @@ def _run(name: str) -> str:
     trainer.train(3)
     state = trainer.state_dict()
     state.pop("history")  # wall times
+    state.pop("config")  # what was asked, not what was learned: a new option with its old default changes nothing
     h = hashlib.sha256()
     _digest(state, h)
     return h.hexdigest()
