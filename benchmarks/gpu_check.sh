@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The one prepared check for a CUDA machine: the warp backend's parity tests on the GPU, the env
-# and training throughput at 1024/4096/8192 envs, then a paper-scale Go1 HACL run (4096 envs, 512-256-128,
-# up to 1500 iterations) for MINUTES minutes. Everything it prints also lands in $OUT (default gpu_check/).
+# and training throughput at 1024/4096/8192 envs, then a gpu-preset Go1 HACL run (the fast recipe at 4096 envs,
+# 512-256-128, up to 1500 iterations) for MINUTES minutes. Everything it prints also lands in $OUT (default gpu_check/).
 #
 #   pip install -e ".[gpu,dev]"        # or, offline: pip install --no-index --find-links WHEELS -e ".[gpu,dev]"
 #   MINUTES=20 benchmarks/gpu_check.sh
@@ -18,5 +18,5 @@ python benchmarks/env_throughput.py --backend warp --warp-device cuda --envs 102
     | tee "$OUT/env_throughput.txt"
 python benchmarks/train_throughput.py --backend warp --device cuda --envs 1024 4096 8192 \
     | tee "$OUT/train_throughput.txt"
-hacl train --env.backend warp --device cuda --iterations 1500 --max-minutes "$MINUTES" \
-    --log-dir "$OUT/runs" --run-name go1_hacl_paper_warp | tee "$OUT/train.txt"
+hacl train --preset gpu --iterations 1500 --max-minutes "$MINUTES" \
+    --log-dir "$OUT/runs" --run-name go1_hacl_gpu_warp | tee "$OUT/train.txt"

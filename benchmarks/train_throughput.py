@@ -1,4 +1,4 @@
-"""End-to-end training throughput and where the time goes, for the default and the cpu preset, in one run.
+"""End-to-end training throughput and where the time goes, for the paper and the cpu preset, in one run.
 
 Each preset runs warm-up iterations, then timed ones of the trainer's own loop (rsl-rl PPO, the env,
 HACL with its GRU predictor), split into: physics (MuJoCo stepping), obs/reward (state, rewards,
@@ -95,7 +95,7 @@ def main() -> None:
         default=("fp32", "bf16"),
         help="update precisions to time (bf16 takes ~10x longer on a CPU that emulates it)",
     )
-    parser.add_argument("--presets", nargs="+", choices=("default", "cpu"), default=("default", "cpu"))
+    parser.add_argument("--presets", nargs="+", choices=("paper", "cpu", "gpu"), default=("paper", "cpu"))
     parser.add_argument(
         "--paths", nargs="+", choices=("rsl-rl", "fast", "fast+compile"), default=("fast",), help="update paths"
     )

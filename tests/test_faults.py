@@ -113,7 +113,7 @@ def test_every_fault_is_one_line_nonzero_and_touches_nothing(finished_run):
         (["train", *TINY, *logs, "--policy.activation", "foo"], "activation"),
         (["train", *TINY, *logs, "--ppo.learning-rate", "-1"], "learning_rate"),
         (["train", *TINY, *logs, "--env.robot", "!!python/object/apply:os.system ['true']"], "unknown robot"),
-        (["train", "--resume", run, "--iterations", "abc"], "--iterations needs a positive int"),
+        (["train", "--resume", run, "--iterations", "abc"], "--iterations: no type matching"),
         (["train", "--resume", run, "--max-minutes", "nan"], "--max-minutes needs a positive float"),
         (["train", *TINY, *logs, "--max-minutes", "nan"], "max_minutes must be positive"),
         (["train", *TINY, *logs, "--curriculum", "rma"], "must equal ppo.num-steps-per-env (4)"),
@@ -141,7 +141,7 @@ def test_every_fault_is_one_line_nonzero_and_touches_nothing(finished_run):
         (["train", *TINY, *logs, "--run-name", "../../escaped"], "must be a folder name"),
         (["export", run, "--out", str(root / "export")], "--force"),
         # 6. silent no-ops
-        (["train", "--resume", run, "--preset", "cpu"], "--preset cannot change it"),
+        (["train", "--resume", run, "--preset", "cpu"], "--preset and --curriculum cannot change it"),
         (["train", "--resume", run, "--iterations", "1"], "nothing to do"),
         (["train", "--resume", run, "--iterations", "0"], "--iterations needs a positive int"),
         # 8. misleading messages

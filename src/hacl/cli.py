@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
-import re
+import contextlib
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated
 
 import tyro
+
+try:  # tyro's parse-error hook (tyro is pinned in constraints.txt); without it tyro's own message stands
+    from tyro import _errors as parse_errors
+except ImportError:  # pragma: no cover
+    parse_errors = None
 
 from hacl.errors import HaclError, TrainingInterrupted
 from hacl.evaluation.evaluate import EvalConfig
@@ -15,6 +21,7 @@ from hacl.evaluation.selection import SelectConfig
 from hacl.evaluation.video import PlayConfig
 from hacl.experiments.run import ExperimentConfig
 from hacl.experiments.surrogate import SurrogateComparisonConfig, run_comparison
+from hacl.training.config import PresetName
 
 
 def testbed(config: Annotated[SurrogateComparisonConfig, tyro.conf.arg(name="")]) -> None:
@@ -137,23 +144,59 @@ COMMANDS = {
     "export": export,
     "experiment": experiment,
 }
-TRAIN_HELP = """usage: hacl train [--preset {default,cpu}] [--resume RUN] [--curriculum NAME] [TrainConfig options ...]
+TRAIN_HELP = """usage: hacl train [--preset {cpu,gpu,paper}] [--resume RUN] [--curriculum NAME] [options]
 
-Train a policy with PPO and the curriculum in the loop. --preset sets the env count and network
-(default: the paper's 4096 envs and 512-256-128; cpu: 1024 envs and 256-128-64); --resume RUN continues
-the run folder RUN from its last checkpoint (up to --iterations, within --max-minutes of this invocation:
-both may be given again). With --max-minutes the bar shows the time budget. --curriculum NAME picks the sampler
-(default hacl) and --curriculum.OPTION VALUE sets its options (`hacl train --curriculum NAME
---help-config` lists them). Every other option is a TrainConfig field: see `hacl train --help-config`."""
+Train a policy with PPO and the curriculum in the loop: a run folder with config.yaml, checkpoints,
+TensorBoard events, report.md and training.png.
+
+main options:
+  --preset {cpu,gpu,paper}  a recipe at a size. cpu: the recipe that reaches the paper's speeds, 1024 envs and
+                            256-128-64 MLPs (2 cores: ~2.4 s an iteration); gpu: the same recipe at the
+                            paper's 4096 envs and 512-256-128 on CUDA and MuJoCo Warp; paper: the paper's
+                            setup as printed. Default: gpu where torch sees CUDA, else cpu.
+  --resume RUN              continue the run folder RUN from its last checkpoint, exactly (only --iterations
+                            and --max-minutes may be given again)
+  --curriculum NAME         the command sampler (default hacl); --curriculum.OPTION VALUE sets its options
+  --iterations N            PPO iterations (default 1500)
+  --max-minutes M           stop (checkpoint, report) after the iteration that passes M minutes
+  --seed S                  seeds torch, the curriculum and the env (default 0)
+  --env.robot NAME          go1, go2 or mini_cheetah (default go1)
+  --log-dir DIR             where the run folder is made (default runs); --run-name NAME names it
+  --device DEVICE           where PPO and the student train: cpu, cuda, cuda:1
+  --help-config             every option, with its help and default; after --curriculum NAME, the sampler's"""
 
 
-def _curriculum_last(args: list[str]) -> list[str]:
+@dataclass(frozen=True)
+class TrainFlags:
+    """`hacl train`'s own flags; every other option is a TrainConfig field."""
+
+    preset: PresetName | None = None
+    resume: Path | None = None
+    curriculum: str | None = None
+
+
+@dataclass(frozen=True)
+class ResumeOptions:
+    """What a resume may change: how far it trains."""
+
+    iterations: int | None = None
+    max_minutes: float | None = None
+
+    def __post_init__(self) -> None:
+        for flag, kind, value in (
+            ("--iterations", "int", self.iterations),
+            ("--max-minutes", "float", self.max_minutes),
+        ):
+            if value is not None and not value > 0:  # also refuses nan
+                raise HaclError(f"{flag} needs a positive {kind}, got {value}")
+
+
+def _curriculum_last(args: list[str], named: str | None) -> list[str]:
     """``--curriculum NAME`` and the ``--curriculum.*`` options, as tyro's subcommand ``curriculum:NAME`` placed
     after every other option and followed by the sampler's own (so that their order on the line is free)."""
     from hacl.curricula import CURRICULA
     from hacl.training.config import TRAINING_CURRICULA
 
-    named = _pop_option(args, "--curriculum")
     name = named or "hacl"
     if name not in TRAINING_CURRICULA:
         known = ", ".join(n for n in sorted(CURRICULA) if n in TRAINING_CURRICULA)
@@ -165,32 +208,49 @@ def _curriculum_last(args: list[str]) -> list[str]:
         else:
             groups[-1].append(arg)
     own = [g for g in groups if g[0].startswith("--curriculum.") or (g[0] == "--help" and named)]
-    rest = [g for g in groups if g not in own]
-    flat = [a for g in rest for a in g] + [f"curriculum:{name.replace('_', '-')}"]
-    return flat + [a for g in own for a in g]
+    rest = [a for g in groups if g not in own for a in g]
+    if named is None and not own:
+        return rest  # the default sampler, with its defaults: no subcommand token to misread as a value
+    return rest + [f"curriculum:{name.replace('_', '-')}"] + [a for g in own for a in g]
 
 
 def _parse(config_class: type, args: list[str], default: object, prog: str) -> object:
-    """tyro's parse, its error box turned into one line (exit 2 through HaclError); help prints as usual."""
-    import contextlib
-    import io
+    """tyro's parse of ``args`` into ``config_class`` (its failures are one line: :func:`one_line_parse_errors`)."""
+    with one_line_parse_errors():
+        return tyro.cli(config_class, args=args, default=default, prog=prog)
 
-    captured = io.StringIO()
-    try:
-        with contextlib.redirect_stderr(captured):
-            return tyro.cli(config_class, args=args, default=default, prog=prog)
-    except SystemExit as exit_:
-        if exit_.code in (0, None):
-            raise
-        text = captured.getvalue().splitlines()
-        title = next((line.strip(" ╭╮─") for line in text if "╭─" in line), "invalid arguments")
-        first_section = []
-        for line in text[1:]:
-            if not line.startswith("│") or "──" in line:
-                break  # the box's first section ends at a rule (help text and hints follow it)
-            first_section.append(re.sub(r"\s*\(applied to .*\)$", "", line.strip(" │")))
-        message = " ".join(part for part in first_section if part and not part.startswith(("Arguments are", "matter")))
-        raise HaclError(f"{title}: {message}" if message else title) from None
+
+def _describe(event: object) -> str:
+    """One line for a tyro parse failure: the option, the value and what was wrong with it."""
+    if isinstance(event, parse_errors.UnrecognizedArgs):
+        given = " ".join(event.tokens)
+        return f"unrecognized option{'s' if len(event.tokens) > 1 else ''} {given} (see {event.prog} --help)"
+    if isinstance(event, parse_errors.InvalidChoice):
+        choices = ", ".join(choice for choice in event.choices if choice != "None")  # None: the option's absence
+        return f"{event.argument.display_name()}: '{event.value}' is not one of {choices}"
+    if isinstance(event, parse_errors.BadValue):
+        name = event.argument.display_name()
+        return (
+            f"{name} needs a value"
+            if event.offending_value is None
+            else f"{name} takes no value ('{event.offending_value}')"
+        )
+    if isinstance(event, parse_errors.MissingArgs):
+        return "missing " + ", ".join(missing.arg.display_name() for missing in event.missing_arguments)
+    if isinstance(event, parse_errors.InstantiationFailure):
+        where = f"{event.argument.display_name()}: " if event.argument is not None else ""
+        return where + (event.message.strip().splitlines() or ["invalid value"])[0]
+    return f"invalid arguments for {event.prog} (see {event.prog} --help)"
+
+
+def _raise_one_line(event: object) -> None:
+    raise HaclError(_describe(event))
+
+
+def one_line_parse_errors():
+    """While parsing, a tyro failure raises a one-line HaclError instead of printing tyro's box."""
+    hook = getattr(parse_errors, "on_parse_error", None)
+    return hook(_raise_one_line) if hook is not None else contextlib.nullcontext()
 
 
 def _note_versions(runs: list[Path] | tuple[Path, ...]) -> None:
@@ -203,31 +263,6 @@ def _note_versions(runs: list[Path] | tuple[Path, ...]) -> None:
             print(f"hacl: note: {note}", file=sys.stderr)
 
 
-def _pop_option(args: list[str], flag: str) -> str | None:
-    if flag not in args:
-        return None
-    i = args.index(flag)
-    if i + 1 >= len(args):
-        raise HaclError(f"{flag} needs a value")
-    value = args[i + 1]
-    del args[i : i + 2]
-    return value
-
-
-def _number_option(args: list[str], flag: str, kind: type[int] | type[float]) -> int | float | None:
-    """A positive number option taken out of ``args`` (None when absent), or one clear error."""
-    value = _pop_option(args, flag)
-    if value is None:
-        return None
-    try:
-        number = kind(value)
-    except ValueError:
-        number = 0
-    if not number > 0:  # also refuses nan
-        raise HaclError(f"{flag} needs a positive {kind.__name__}, got '{value}'")
-    return number
-
-
 TIME_BAR = "{l_bar}{bar}| {n_fmt}/{total_fmt} s of the --max-minutes budget{postfix}"
 """The progress bar of a run with a time budget: the budget fills, whatever --iterations says."""
 
@@ -236,31 +271,32 @@ def train(args: list[str]) -> None:
     """``hacl train``: parse the preset and resume flags, then the TrainConfig, then run with a progress bar."""
     from tqdm import tqdm
 
-    from hacl.training.config import TrainConfig, apply_preset
+    from hacl.training.config import TrainConfig, apply_preset, default_preset
     from hacl.training.runs import Progress, resume_training, run_training
 
     if "-h" in args or "--help" in args:
         print(TRAIN_HELP)
         return
     args = ["--help" if a == "--help-config" else a for a in args]
-    args = [part for a in args for part in (a.split("=", 1) if a.startswith("--") and "=" in a else [a])]
-    preset = _pop_option(args, "--preset")
-    resume = _pop_option(args, "--resume")
-    if resume is not None and preset is not None:
-        raise HaclError("--resume continues a run with its own config; --preset cannot change it")
-    if resume is not None:
-        iterations = _number_option(args, "--iterations", int)
-        max_minutes = _number_option(args, "--max-minutes", float)
-        if args:
-            given = " ".join(args)
+    with one_line_parse_errors():
+        flags, rest = tyro.cli(TrainFlags, args=args, prog="hacl train", return_unknown_args=True, add_help=False)
+    if flags.resume is not None:
+        if flags.preset is not None or flags.curriculum is not None:
+            raise HaclError("--resume continues a run with its own config; --preset and --curriculum cannot change it")
+        with one_line_parse_errors():
+            resume, rest = tyro.cli(ResumeOptions, args=rest, prog="hacl train", return_unknown_args=True)
+        if rest:
+            given = " ".join(rest)
             raise HaclError(
                 f"--resume continues a run with its own config; only --iterations and --max-minutes, not {given}"
             )
         config = None
     else:
+        preset = flags.preset or default_preset()
         config = _parse(
-            TrainConfig, _curriculum_last(args), apply_preset(TrainConfig(), preset or "default"), "hacl train"
+            TrainConfig, _curriculum_last(rest, flags.curriculum), apply_preset(TrainConfig(), preset), "hacl train"
         )
+        print(config.summary(), flush=True)
     bars: list[tqdm] = []
     teacher_r_lin = float("nan")  # the last PPO iteration's (a student-driven one logs under dagger/)
 
@@ -285,9 +321,9 @@ def train(args: list[str]) -> None:
         bar.refresh()
 
     try:
-        if resume is not None:
-            _note_versions([Path(resume)])
-            run_dir = resume_training(Path(resume), iterations, progress, max_minutes)
+        if flags.resume is not None:
+            _note_versions([flags.resume])
+            run_dir = resume_training(flags.resume, resume.iterations, progress, resume.max_minutes)
         else:
             run_dir = run_training(config, progress)
     finally:  # so that an interruption's line starts on a line of its own
@@ -303,7 +339,8 @@ def main(argv: list[str] | None = None) -> int:
         if args[:1] == ["train"]:
             train(args[1:])
             return 0
-        tyro.extras.subcommand_cli_from_dict(COMMANDS, args=args, prog="hacl")
+        with one_line_parse_errors():
+            tyro.extras.subcommand_cli_from_dict(COMMANDS, args=args, prog="hacl")
     except TrainingInterrupted as err:
         print(f"hacl: interrupted: {err}", file=sys.stderr)
         return err.exit_code

@@ -1,19 +1,25 @@
-"""Presets: the paper's setup by default, the cpu recipe on top, and a command-line field always wins."""
+"""Presets: a recipe at a size (the paper's setup; the fast recipe at 2-core and at GPU size), and a command-line
+field always wins."""
+
+import dataclasses
+import typing
 
 import numpy as np
 import pytest
+import torch
 
 from hacl.cli import _parse
 from hacl.curricula.grid import CommandGrid, GridConfig
 from hacl.errors import HaclError
-from hacl.training.config import TrainConfig, apply_preset
+from hacl.training.config import PRESETS, PresetName, TrainConfig, apply_preset, default_preset
 from hacl.training.trainer import rsl_rl_config
 
 
-def test_default_is_the_paper_setup_and_cpu_adds_the_recipe():
-    assert apply_preset(TrainConfig(), "default") == TrainConfig()
+def test_paper_is_the_papers_setup_and_cpu_adds_the_recipe_at_two_core_size():
+    paper = apply_preset(TrainConfig(), "paper")
+    assert paper == dataclasses.replace(TrainConfig(), preset="paper")
     cpu = apply_preset(TrainConfig(), "cpu")
-    assert cpu.env.num_envs == 1024 and cpu.policy.hidden_dims == (256, 128, 64)
+    assert cpu.preset == "cpu" and cpu.env.num_envs == 1024 and cpu.policy.hidden_dims == (256, 128, 64)
     assert cpu.env.heading_gain == 1.0 and TrainConfig().env.heading_gain == 0.0
     assert cpu.env.rewards.tracking_progress is None and TrainConfig().env.rewards.tracking_progress == 0.0
     assert (cpu.student.dagger_interval, cpu.student.dagger_start) == (5, 300)
@@ -23,8 +29,29 @@ def test_default_is_the_paper_setup_and_cpu_adds_the_recipe():
         cpu.grid.reverse_vx_limit == 1.0 and cpu.grid.limits == (7.0, 1.0, 2.0) and TrainConfig().grid == GridConfig()
     )
     np.testing.assert_allclose(CommandGrid(cpu.grid).cell_width, CommandGrid().cell_width)  # the paper's cells
-    with pytest.raises(HaclError, match="unknown preset 'gpu'"):
-        apply_preset(TrainConfig(), "gpu")
+    with pytest.raises(HaclError, match="unknown preset 'tpu'"):
+        apply_preset(TrainConfig(), "tpu")
+    assert set(typing.get_args(PresetName)) == set(PRESETS)
+
+
+def test_gpu_is_the_cpu_recipe_at_the_papers_size_on_cuda(monkeypatch):
+    with pytest.raises(HaclError, match="device 'cuda' is not available here"):
+        apply_preset(TrainConfig(), "gpu")  # a machine without CUDA is told so
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
+    gpu, cpu = apply_preset(TrainConfig(), "gpu"), apply_preset(TrainConfig(), "cpu")
+    assert (gpu.env.num_envs, gpu.policy.hidden_dims) == (TrainConfig().env.num_envs, TrainConfig().policy.hidden_dims)
+    assert (gpu.device, gpu.env.backend) == ("cuda", "warp")
+    sized = dataclasses.replace(
+        gpu,
+        env=dataclasses.replace(gpu.env, num_envs=1024, backend="cpu"),
+        policy=cpu.policy,
+        device="cpu",
+        preset="cpu",
+    )
+    assert sized == cpu  # the same recipe: only the size and the devices differ
+    assert default_preset() == "gpu"
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    assert default_preset() == "cpu"
 
 
 def test_a_command_line_field_wins_over_the_preset():

@@ -6,13 +6,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+import yaml
 
 from hacl.curricula.hacl import HACLConfig
 from hacl.envs import EnvConfig
 from hacl.envs.model import model_joint_damping
 from hacl.errors import HaclError
+from hacl.provenance import commit, versions
 from hacl.training.config import PolicyConfig, StudentConfig, TrainConfig
-from hacl.training.run_folder import CHECKPOINT_FORMAT, config_from_checkpoint, load_checkpoint, prepare_run_dir
+from hacl.training.run_folder import (
+    CHECKPOINT_FORMAT,
+    config_from_checkpoint,
+    load_checkpoint,
+    prepare_run_dir,
+)
+from hacl.training.run_folder import checkpoint_path as last_pt
 from hacl.training.runs import resume_training, run_training
 from hacl.training.trainer import Trainer
 
@@ -80,10 +88,14 @@ def test_same_seed_same_policy_and_another_seed_differs():
 
 
 def test_run_folder_checkpoints_report_and_resume(tmp_path):
-    config = dataclasses.replace(SMALL, iterations=2, log_dir=tmp_path, run_name="run")
+    config = dataclasses.replace(SMALL, iterations=2, log_dir=tmp_path, run_name="run", preset="cpu")
     run_dir = run_training(config)
     for name in ("config.yaml", "report.md", "training.png", "checkpoints/last.pt", "checkpoints/iter_00002.pt"):
         assert (run_dir / name).exists(), name
+    saved = (run_dir / "config.yaml").read_text()
+    assert saved.startswith(f"# trained from commit {commit()} with {versions()}")
+    assert yaml.safe_load(saved)["preset"] == "cpu"
+    assert config_from_checkpoint(load_checkpoint(last_pt(run_dir))).preset == "cpu"
     assert list(run_dir.glob("events.out.tfevents.*"))
     with pytest.raises(HaclError, match="already holds a run"):
         run_training(config)

@@ -76,7 +76,7 @@ SCALES: dict[str, Scale] = {
         "cores), seeds 0-1 and a third for HACL, its authors'-code reading and grid_adaptive",
     ),
     "paper": Scale(
-        preset="default",
+        preset="paper",
         iterations=1500,
         seeds=(0, 1, 2, 3, 4),
         evaluate=EvalConfig(episodes=10),

@@ -18,6 +18,9 @@ from hacl.curricula.hacl import HACLConfig
 from hacl.envs.config import EnvConfig
 from hacl.errors import HaclError
 
+PresetName = Literal["cpu", "gpu", "paper"]
+"""The names of :data:`PRESETS`."""
+
 
 @dataclass(frozen=True)
 class PPOConfig:
@@ -147,6 +150,8 @@ class TrainConfig:
     update_precision: Literal["fp32", "bf16"] = "fp32"
     """'bf16': the PPO and student updates run under bfloat16 autocast (matrix products in bf16, weights,
     optimiser state and rollout in fp32); docs/training.md has what it buys and its loss check."""
+    preset: Annotated[PresetName | None, tyro.conf.Suppress] = None
+    """The preset the config started from (a record: its fields hold what the preset set)."""
     log_dir: Path = Path("runs")
     """The folder the run folder is made in."""
     run_name: str | None = None
@@ -157,6 +162,8 @@ class TrainConfig:
             not self.run_name.strip() or Path(self.run_name).name != self.run_name or self.run_name in (".", "..")
         ):
             raise HaclError(f"run_name must be a folder name, not a path: {self.run_name!r}")
+        if self.preset is not None and self.preset not in PRESETS:
+            raise HaclError(f"unknown preset '{self.preset}' (known: {', '.join(PRESETS)})")
         if sampler_name(self.curriculum) not in TRAINING_CURRICULA:
             raise HaclError(f"curriculum '{sampler_name(self.curriculum)}' cannot train a policy")
         if self.iterations < 1 or self.save_interval < 1:
@@ -191,36 +198,65 @@ class TrainConfig:
         if steps != rollout:
             raise HaclError(f"curriculum.steps-per-iteration ({steps}) must equal ppo.num-steps-per-env ({rollout})")
 
+    def summary(self) -> str:
+        """What this config trains, in one line (printed before a run starts)."""
+        steps = self.iterations * self.env.num_envs * self.ppo.num_steps_per_env
+        preset = f"preset {self.preset}: " if self.preset else ""
+        return (
+            f"{preset}{self.env.robot} with {sampler_name(self.curriculum)}, {self.iterations} iterations x "
+            f"{self.env.num_envs} envs x {self.ppo.num_steps_per_env} steps ({steps / 1e6:.1f} M env steps), "
+            f"policy {'-'.join(map(str, self.policy.hidden_dims))}, PPO on {self.device}, physics on "
+            f"{self.env.backend}"
+        )
+
     @property
     def run_dir(self) -> Path:
         name = self.run_name or f"{self.env.robot}_{sampler_name(self.curriculum)}_seed{self.seed}"
         return Path(self.log_dir) / name
 
 
-def _cpu_recipe(config: TrainConfig) -> TrainConfig:
-    """1024 envs and 256-128-64 MLPs for 2 cores, and the recipe that reaches the paper's speeds (docs/training.md,
-    "The cpu preset's recipe", has the measurements behind each part): the heading hold at gain 1.0 (legged_gym's
-    0.5 drifts more at speed); a command box for forward speed, backward at most 1 m/s and turns at most 2 rad/s
-    with the paper's cell sizes (the paper's box spends most draws backward and on fast turns); the progress term
-    where the robot asks for it (``RobotSpec.tracking_progress``: the Go1); from iteration 300 every 5th rollout
-    the student's own (DAgger); and the Go1's joint damping warmed up over 400 iterations from menagerie's (it
-    learns to walk sooner; a no-op for robots that keep their model's damping)."""
+def _fast_recipe(config: TrainConfig) -> TrainConfig:
+    """The recipe that reaches the paper's speeds (docs/training.md, "The fast recipe", has the measurements behind
+    each part): the heading hold at gain 1.0 (legged_gym's 0.5 drifts more at speed); a command box for forward
+    speed, backward at most 1 m/s and turns at most 2 rad/s with the paper's cell sizes (the paper's box spends
+    most draws backward and on fast turns); the progress term where the robot asks for it
+    (``RobotSpec.tracking_progress``: the Go1); from iteration 300 every 5th rollout the student's own (DAgger); and
+    the Go1's joint damping warmed up over 400 iterations from menagerie's (it learns to walk sooner; a no-op for
+    robots that keep their model's damping)."""
     rewards = dataclasses.replace(config.env.rewards, tracking_progress=None)
-    env = dataclasses.replace(config.env, num_envs=1024, heading_gain=1.0, rewards=rewards)
-    policy = dataclasses.replace(config.policy, hidden_dims=(256, 128, 64))
+    env = dataclasses.replace(config.env, heading_gain=1.0, rewards=rewards)
     grid = dataclasses.replace(config.grid, limits=(7.0, 1.0, 2.0), bins=(20, 10, 10), reverse_vx_limit=1.0)
     student = dataclasses.replace(config.student, dagger_interval=5, dagger_start=300)
-    return dataclasses.replace(
-        config, env=env, policy=policy, grid=grid, student=student, damping_warmup_iterations=400
-    )
+    return dataclasses.replace(config, env=env, grid=grid, student=student, damping_warmup_iterations=400)
 
 
-PRESETS: dict[str, Callable[[TrainConfig], TrainConfig]] = {"default": lambda config: config, "cpu": _cpu_recipe}
-"""default: the paper's setup (4096 envs, 512-256-128 MLPs); cpu: this 2-core machine's setup and recipe."""
+def _cpu_size(config: TrainConfig) -> TrainConfig:
+    """1024 envs and 256-128-64 MLPs: what 2 CPU cores train in an hour."""
+    env = dataclasses.replace(config.env, num_envs=1024)
+    return dataclasses.replace(config, env=env, policy=dataclasses.replace(config.policy, hidden_dims=(256, 128, 64)))
+
+
+def _gpu_size(config: TrainConfig) -> TrainConfig:
+    """The paper's 4096 envs and 512-256-128 MLPs, PPO on CUDA and the physics on MuJoCo Warp."""
+    return dataclasses.replace(config, env=dataclasses.replace(config.env, backend="warp"), device="cuda")
+
+
+PRESETS: dict[PresetName, Callable[[TrainConfig], TrainConfig]] = {
+    "cpu": lambda config: _cpu_size(_fast_recipe(config)),
+    "gpu": lambda config: _gpu_size(_fast_recipe(config)),
+    "paper": lambda config: config,
+}
+"""A recipe at a size. cpu: the fast recipe at 2-core size; gpu: the fast recipe at the paper's size on a GPU;
+paper: the paper's setup as it prints it (4096 envs, 512-256-128, none of the recipe's additions)."""
+
+
+def default_preset() -> PresetName:
+    """The preset of a bare ``hacl train``: the fast recipe at the size this machine trains (gpu with CUDA)."""
+    return "gpu" if torch.cuda.is_available() else "cpu"
 
 
 def apply_preset(config: TrainConfig, preset: str) -> TrainConfig:
-    """The config with a preset applied (before any command-line field, which wins)."""
+    """The config with a preset applied and named (before any command-line field, which wins)."""
     if preset not in PRESETS:
         raise HaclError(f"unknown preset '{preset}' (known: {', '.join(PRESETS)})")
-    return PRESETS[preset](config)
+    return dataclasses.replace(PRESETS[preset](config), preset=preset)

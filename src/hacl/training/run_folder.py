@@ -23,6 +23,7 @@ import yaml
 from hacl.curricula.base import build_config, curriculum_from_config
 from hacl.envs.config import MODEL_DAMPING
 from hacl.errors import HaclError
+from hacl.provenance import COMMITS_FILE, commit, versions
 from hacl.serialization import plain
 from hacl.training.config import TrainConfig
 
@@ -238,5 +239,6 @@ def prepare_run_dir(config: TrainConfig, resume: bool) -> Path:
         probe.unlink()
     except OSError as err:
         raise HaclError(f"cannot write to {run_dir}: {err.strerror}") from None
-    (run_dir / "config.yaml").write_text(yaml.safe_dump(plain(config), sort_keys=False))
+    header = f"# trained from commit {commit()} with {versions()}; every invocation's: {COMMITS_FILE}\n"
+    (run_dir / "config.yaml").write_text(header + yaml.safe_dump(plain(config), sort_keys=False))
     return run_dir
