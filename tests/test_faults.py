@@ -196,6 +196,7 @@ def test_round_two_faults_are_one_line_nonzero_and_touch_nothing(finished_run):
         (["play", run, "--wz", "nan"], "is not a command"),
         (["eval", run, "--no-such-option", "1"], "unrecognized options --no-such-option 1"),
         (["play"], "missing run"),
+        (["play", run, "--viewer"], "--viewer needs a display"),
         (["export", run, "--out"], "--out needs a value"),
         (["train", *TINY, *logs, "--preset", "tpu"], "--preset: 'tpu' is not one of"),
         (["train", *TINY, *logs, "--policy.activation", "sine"], "--policy.activation: 'sine' is not one of elu"),

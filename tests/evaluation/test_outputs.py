@@ -1,11 +1,14 @@
 """eval / play / export on a real (tiny) run folder: files written, numbers from the logs, exports exact."""
 
+import contextlib
 import csv
 import dataclasses
 import json
 import subprocess
 import sys
 
+import mujoco
+import mujoco.viewer
 import numpy as np
 import pytest
 import torch
@@ -138,3 +141,44 @@ def test_play_without_an_opengl_backend_says_how_to_get_one_and_still_runs(runs,
     warning = capsys.readouterr().err.strip().splitlines()
     assert len(warning) == 1 and "apt install" in warning[0] and "without a video" in warning[0]
     assert result["seconds_run"] > 0 and result["video_frames"] == 0 and not (tmp_path / "out.mp4").exists()
+
+
+class _FakeViewer:
+    """Stands in for MuJoCo's viewer window (no display here): open for ``frames`` syncs, then closed."""
+
+    def __init__(self, model, data, frames):
+        self.model, self.data, self.left, self.shown, self.closed = model, data, frames, [], False
+        self.cam = mujoco.MjvCamera()
+
+    def is_running(self):
+        return self.left > 0
+
+    def lock(self):
+        return contextlib.nullcontext()
+
+    def sync(self):
+        self.left -= 1
+        self.shown.append(self.data.qpos.copy())
+
+    def close(self):
+        self.closed = True
+
+
+def test_play_with_the_viewer_shows_env_0_each_step_and_ends_when_the_window_closes(runs, monkeypatch):
+    opened = []
+    monkeypatch.setenv("DISPLAY", ":0")
+    monkeypatch.setattr(
+        mujoco.viewer, "launch_passive", lambda model, data: opened.append(_FakeViewer(model, data, 10)) or opened[-1]
+    )
+    result = play(runs[0], PlayConfig(vx=1.0, seconds=2.0, viewer=True))
+    (window,) = opened
+    assert len(window.shown) == 10 and window.closed and result["seconds_run"] < 1.0  # closed: the rollout ends
+    assert not np.array_equal(window.shown[0], window.shown[-1])  # the robot moves in the window
+    assert window.cam.trackbodyid > 0
+
+
+def test_play_with_the_viewer_and_no_display_is_one_line(runs, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(HaclError, match="--viewer needs a display"):
+        PlayConfig(viewer=True)

@@ -1,14 +1,17 @@
-"""``hacl play RUN``: one robot at a chosen command, optionally rendered offscreen to an MP4.
+"""``hacl play RUN``: one robot at a chosen command, optionally rendered offscreen to an MP4 or shown live in
+MuJoCo's interactive viewer.
 
 Rendering uses MuJoCo's own renderer on an offscreen OpenGL context (EGL on headless Linux, set by
 ``hacl`` unless ``MUJOCO_GL`` is set). Where no backend loads, the rollout still runs and reports;
-only the video is skipped, with one line on how to get a backend.
+only the video is skipped, with one line on how to get a backend. The viewer (``--viewer``) needs a display.
 """
 
 from __future__ import annotations
 
 import copy
+import os
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -55,6 +58,9 @@ class PlayConfig:
     checkpoint: str = "last.pt"
     overwrite: bool = False
     """Replace a video that is already at ``video`` (otherwise it is refused, and kept)."""
+    viewer: bool = False
+    """Show the rollout live in MuJoCo's interactive viewer, in real time (needs a display; closing the window
+    ends the rollout)."""
 
     def __post_init__(self) -> None:
         check_commands("play", vx=(self.vx,), vy=(self.vy,), wz=(self.wz,))
@@ -74,6 +80,12 @@ class PlayConfig:
                 raise HaclError(f"play: --video must end in {' or '.join(VIDEO_FORMATS)}, got {self.video.name}")
             if self.video.exists() and not self.overwrite:
                 raise HaclError(f"play: {self.video} exists: pass --overwrite to replace it")
+        if (
+            self.viewer
+            and sys.platform.startswith("linux")
+            and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+        ):
+            raise HaclError("play: --viewer needs a display (DISPLAY is not set); --video out.mp4 renders offscreen")
 
 
 def play(run_dir: Path, config: PlayConfig) -> dict[str, float]:
@@ -83,6 +95,7 @@ def play(run_dir: Path, config: PlayConfig) -> dict[str, float]:
     command = ((config.vx, config.vy, config.wz),)
     env = LocomotionEnv(env_config, make_curriculum("fixed_command", commands=command))
     frames = _Frames(env, config) if config.video is not None else None
+    viewer = _Viewer(env) if config.viewer else None
     steps = round(config.seconds / env.dt)
     every = max(1, round(1.0 / (config.fps * env.dt)))
     velocities, fell_at = [], None
@@ -94,8 +107,12 @@ def play(run_dir: Path, config: PlayConfig) -> dict[str, float]:
         velocities.append(env.state.lin_vel[0].copy())
         if frames is not None and step % every == 0:
             frames.add()
+        if viewer is not None and not viewer.show():
+            break  # the window was closed
     if frames is not None:
         frames.close()
+    if viewer is not None:
+        viewer.close()
     v = np.array(velocities) if velocities else np.full((1, 3), np.nan)
     second_half = v[len(v) // 2 :]
     return {
@@ -112,15 +129,12 @@ class _Frames:
 
     def __init__(self, env: LocomotionEnv, config: PlayConfig) -> None:
         self.env, self.count, self.writer, self.renderer = env, 0, None, None
-        self.model = copy.deepcopy(env.model)
-        self.model.geom_pos[:] = np.asarray(env.physics.expand("geom_pos"))[0]  # env 0's terrain in place
+        self.model = _env0_model(env)
         self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, config.width)
         self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, config.height)
         self.data = mujoco.MjData(self.model)
         self.camera = mujoco.MjvCamera()
-        self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        self.camera.trackbodyid = env.trunk_id
-        self.camera.distance, self.camera.elevation, self.camera.azimuth = 2.0, -20.0, 135.0
+        _track_trunk(self.camera, env)
         try:
             self.renderer = mujoco.Renderer(self.model, config.height, config.width)
         except Exception as err:  # no GL backend: say how to get one, keep the rollout
@@ -137,9 +151,7 @@ class _Frames:
     def add(self) -> None:
         if self.writer is None:
             return
-        self.data.qpos[:] = self.env.qpos[0]
-        self.data.qvel[:] = self.env.qvel[0]
-        mujoco.mj_forward(self.model, self.data)
+        _show_env0(self.env, self.model, self.data)
         self.renderer.update_scene(self.data, camera=self.camera)
         self.writer.append_data(self.renderer.render())
         self.count += 1
@@ -149,3 +161,54 @@ class _Frames:
             self.writer.close()
         if self.renderer is not None:
             self.renderer.close()
+
+
+class _Viewer:
+    """MuJoCo's interactive viewer on env 0, paced to real time."""
+
+    def __init__(self, env: LocomotionEnv) -> None:
+        import mujoco.viewer
+
+        self.env, self.model = env, _env0_model(env)
+        self.data = mujoco.MjData(self.model)
+        try:
+            self.handle = mujoco.viewer.launch_passive(self.model, self.data)
+        except Exception as err:  # no display, no GLFW, or macOS without mjpython
+            reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+            raise HaclError(f"play: the viewer cannot open ({reason}); --video out.mp4 renders offscreen") from None
+        _track_trunk(self.handle.cam, env)
+        self.due = time.perf_counter()
+
+    def show(self) -> bool:
+        """Show the current state after waiting for its time; False once the window is closed."""
+        if not self.handle.is_running():
+            return False
+        with self.handle.lock():
+            _show_env0(self.env, self.model, self.data)
+        self.handle.sync()
+        self.due += self.env.dt
+        time.sleep(max(0.0, self.due - time.perf_counter()))
+        return True
+
+    def close(self) -> None:
+        self.handle.close()
+
+
+def _env0_model(env: LocomotionEnv) -> mujoco.MjModel:
+    """A single-world copy of the env's model with env 0's terrain in place."""
+    model = copy.deepcopy(env.model)
+    model.geom_pos[:] = np.asarray(env.physics.expand("geom_pos"))[0]
+    return model
+
+
+def _track_trunk(camera: mujoco.MjvCamera, env: LocomotionEnv) -> None:
+    camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    camera.trackbodyid = env.trunk_id
+    camera.distance, camera.elevation, camera.azimuth = 2.0, -20.0, 135.0
+
+
+def _show_env0(env: LocomotionEnv, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Env 0's state in ``data``, with its derived quantities (positions of every body) computed."""
+    data.qpos[:] = env.qpos[0]
+    data.qvel[:] = env.qvel[0]
+    mujoco.mj_forward(model, data)

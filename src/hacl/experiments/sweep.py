@@ -175,12 +175,14 @@ def run_trial(trial: Trial) -> dict[str, Any]:
 
 
 def _identity(config: dict[str, Any]) -> dict[str, Any]:
-    """A run's config without where it ran (threads, device) and the preset's name (a record, absent from run
-    folders written before it was): trials are the same wherever they run."""
+    """A run's config without where it ran and logged (threads, device, logger) and the preset's name (a record,
+    absent from run folders written before it was): trials are the same wherever they run."""
     config = yaml.safe_load(yaml.safe_dump(config))
     config["env"]["solver"].pop("nthread", None)
     config.pop("device", None)
     config.pop("preset", None)
+    config.pop("logger", None)
+    config.pop("wandb_project", None)
     return config
 
 

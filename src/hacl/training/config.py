@@ -154,6 +154,11 @@ class TrainConfig:
     """The preset the config started from (a record: its fields hold what the preset set)."""
     log_dir: Path = Path("runs")
     """The folder the run folder is made in."""
+    logger: Literal["tensorboard", "wandb"] = "tensorboard"
+    """Where the scalars go: TensorBoard events in the run folder; 'wandb' also to Weights & Biases (rsl-rl's
+    writer; ``pip install -e ".[wandb]"``, ``WANDB_MODE=offline`` to log without an account)."""
+    wandb_project: str = "hacl"
+    """The Weights & Biases project of a 'wandb' run (its run is named as the run folder)."""
     run_name: str | None = None
     """Folder name under log_dir; default: <robot>_<curriculum>_seed<seed>."""
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import importlib.util
 import io
 import os
 import signal
@@ -27,6 +28,7 @@ from typing import Any
 import numpy as np
 import torch
 from rsl_rl.algorithms import PPO
+from rsl_rl.utils.log_writer import LogWriter
 from tensordict import TensorDict
 from torch.utils.tensorboard import SummaryWriter
 
@@ -138,6 +140,8 @@ class Trainer:
 
     def __init__(self, config: TrainConfig) -> None:
         check_memory(config)
+        if config.logger == "wandb" and importlib.util.find_spec("wandb") is None:
+            raise HaclError('--logger wandb needs the wandb package: pip install -e ".[wandb]"')
         self.config = config
         torch.manual_seed(config.seed)
         env_config = dataclasses.replace(config.env, seed=config.seed)
@@ -232,7 +236,7 @@ class Trainer:
 
     def train(self, until: int, run_dir: Path | None = None, progress_fn: ProgressFn | None = None) -> None:
         """Train until iteration ``until`` (or the config's ``max_minutes``), checkpointing into ``run_dir``."""
-        writer = SummaryWriter(str(run_dir)) if run_dir is not None else None
+        writer = self._writer(run_dir) if run_dir is not None else None
         torch.set_rng_state(self.torch_rng)
         obs = self.env.get_observations()
         self.alg.train_mode()
@@ -278,6 +282,19 @@ class Trainer:
                     break
         if writer is not None:
             writer.close()
+            if isinstance(writer, LogWriter):
+                writer.stop()
+
+    def _writer(self, run_dir: Path) -> SummaryWriter:
+        """TensorBoard events in ``run_dir``; with ``logger='wandb'`` rsl-rl's writer, which also sends every
+        scalar and the config to a Weights & Biases run named as the folder (one per invocation)."""
+        if self.config.logger == "tensorboard":
+            return SummaryWriter(str(run_dir))
+        from rsl_rl.utils.wandb_log_writer import WandbLogWriter
+
+        writer = WandbLogWriter(str(run_dir), self.config.wandb_project)
+        writer.store_config(self.config.env, plain(self.config))
+        return writer
 
     def _warm_up_damping(self) -> None:
         """The leg joints' damping of this iteration (``damping_warmup_iterations``); from the iteration that ends
