@@ -239,7 +239,8 @@ def _describe(event: object) -> str:
         return "missing " + ", ".join(missing.arg.display_name() for missing in event.missing_arguments)
     if isinstance(event, parse_errors.InstantiationFailure):
         where = f"{event.argument.display_name()}: " if event.argument is not None else ""
-        return where + (event.message.strip().splitlines() or ["invalid value"])[0]
+        message = (event.message.strip().splitlines() or ["invalid value"])[0]
+        return where + message.replace("{None}|", "")  # "no type matching {None}|FLOAT": the option may be absent
     return f"invalid arguments for {event.prog} (see {event.prog} --help)"
 
 

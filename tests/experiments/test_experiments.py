@@ -170,7 +170,7 @@ def test_unknown_experiment_or_scale_is_one_line():
 
 @pytest.mark.parametrize("name", ["table2", "table3"])
 def test_an_hour_scale_trial_is_the_cpu_preset_with_only_what_the_experiment_varies(name, tmp_path):
-    preset = apply_preset(TrainConfig(), "cpu")
+    preset = apply_preset(TrainConfig(), "cpu").resolved()  # a trial stores its robot's values, as hacl train does
     varied = {"curriculum", "seed", "iterations", "save_interval", "log_dir", "run_name"}
     trials = definitions.trials(name, "hour", tmp_path, runs=tmp_path / "pool")
     assert len(trials) == (12 * 2 + 3 if name == "table2" else 5 * 2 + 1)  # rows x seeds, 3rd seeds

@@ -94,8 +94,15 @@ def test_run_folder_checkpoints_report_and_resume(tmp_path):
         assert (run_dir / name).exists(), name
     saved = (run_dir / "config.yaml").read_text()
     assert saved.startswith(f"# trained from commit {commit()} with {versions()}")
-    assert yaml.safe_load(saved)["preset"] == "cpu"
+    stored = yaml.safe_load(saved)
+    assert stored["preset"] == "cpu"
     assert config_from_checkpoint(load_checkpoint(last_pt(run_dir))).preset == "cpu"
+    # stored resolved: the Go1's values, not the placeholders that leave them to the robot
+    assert (stored["env"]["joint_damping"], stored["env"]["only_positive_rewards"]) == (0.0, False)
+    assert stored["policy"]["init_std"] == 1.0 and SMALL.env.joint_damping is None and SMALL.policy.init_std is None
+    state = load_checkpoint(last_pt(run_dir))
+    older = state["config"] | {"env": state["config"]["env"] | {"joint_damping": None, "only_positive_rewards": None}}
+    assert config_from_checkpoint(state | {"config": older}) == config_from_checkpoint(state)  # placeholders, as then
     assert list(run_dir.glob("events.out.tfevents.*"))
     with pytest.raises(HaclError, match="already holds a run"):
         run_training(config)
@@ -109,7 +116,7 @@ def test_a_format_2_checkpoint_resumes_with_the_models_joint_damping(tmp_path):
     run_dir = run_training(dataclasses.replace(SMALL, iterations=2, log_dir=tmp_path, run_name="old"))
     last = run_dir / "checkpoints" / "last.pt"
     state = load_checkpoint(last)
-    assert state["format"] == CHECKPOINT_FORMAT and state["config"]["env"]["joint_damping"] is None
+    assert state["format"] == CHECKPOINT_FORMAT and state["config"]["env"]["joint_damping"] == 0.0  # the Go1's
     env = {key: value for key, value in state["config"]["env"].items() if key != "joint_damping"}
     torch.save(state | {"format": "hacl-checkpoint-2", "config": state["config"] | {"env": env}}, last)
     assert config_from_checkpoint(load_checkpoint(last)).env.joint_damping == "model"
@@ -238,7 +245,7 @@ def test_cli_bad_input_is_one_line_and_writes_nothing(tmp_path):
     (corrupt / "last.pt").write_bytes(b"garbage")
     for args, message in [
         (["--resume", str(tmp_path / "run")], "is not a readable hacl checkpoint"),
-        (["--resume", str(tmp_path / "run"), "--max-minutes", "soon"], "--max-minutes needs a positive float"),
+        (["--resume", str(tmp_path / "run"), "--max-minutes", "soon"], "--max-minutes: no type matching FLOAT"),
         (["--resume", str(tmp_path / "run"), "--seed", "3"], "only --iterations and --max-minutes"),
         (["--robot", "go3"], None),
         (["--env.robot", "go3", "--log-dir", str(tmp_path / "new")], "unknown robot 'go3'"),

@@ -268,7 +268,7 @@ def trial_config(spec: TrialSpec, scale: str, pool: Path, device: str = "cpu", b
         device=device,
         log_dir=pool,
         run_name=spec.name,
-    )
+    ).resolved()
 
 
 def spec_of(trial_name: str, name: str, scale: str) -> TrialSpec:

@@ -175,9 +175,9 @@ def run_trial(trial: Trial) -> dict[str, Any]:
 
 
 def _identity(config: dict[str, Any]) -> dict[str, Any]:
-    """A run's config without where it ran and logged (threads, device, logger) and the preset's name (a record,
-    absent from run folders written before it was): trials are the same wherever they run."""
-    config = yaml.safe_load(yaml.safe_dump(config))
+    """A run's config, resolved, without where it ran and logged (threads, device, logger) and the preset's name
+    (a record, absent from run folders written before it was): trials are the same wherever they run."""
+    config = plain(build_config(TrainConfig, config, "a trial's config").resolved())  # older folders: placeholders
     config["env"]["solver"].pop("nthread", None)
     config.pop("device", None)
     config.pop("preset", None)

@@ -15,8 +15,9 @@ from hacl.curricula import CURRICULA
 from hacl.curricula.base import sampler_name
 from hacl.curricula.grid import GridConfig
 from hacl.curricula.hacl import HACLConfig
-from hacl.envs.config import EnvConfig
+from hacl.envs.config import EnvConfig, with_robot_defaults
 from hacl.errors import HaclError
+from hacl.robots import get_robot
 
 PresetName = Literal["cpu", "gpu", "paper"]
 """The names of :data:`PRESETS`."""
@@ -202,6 +203,19 @@ class TrainConfig:
         steps = getattr(self.curriculum, "steps_per_iteration", rollout)  # RMA counts iterations in env steps
         if steps != rollout:
             raise HaclError(f"curriculum.steps-per-iteration ({steps}) must equal ppo.num-steps-per-env ({rollout})")
+
+    def resolved(self) -> TrainConfig:
+        """This config with every field it leaves to the robot (None: the reward clip, the progress term's scale,
+        the joint damping, the initial action std) set to the robot's value: what a run stores in config.yaml and
+        its checkpoints, so that a run folder keeps its meaning when a robot's default changes. Resolve after
+        choosing the robot (a resolved config carries its robot's values into a ``replace`` of the robot)."""
+        robot = get_robot(self.env.robot)
+        init_std = robot.init_action_std if self.policy.init_std is None else self.policy.init_std
+        return dataclasses.replace(
+            self,
+            env=with_robot_defaults(self.env, robot),
+            policy=dataclasses.replace(self.policy, init_std=init_std),
+        )
 
     def summary(self) -> str:
         """What this config trains, in one line (printed before a run starts)."""

@@ -204,7 +204,7 @@ def config_from_checkpoint(state: dict[str, Any], path: Path | None = None) -> T
     config = build_config(TrainConfig, saved, f"the config in {path or 'the checkpoint'}")
     if config.env.robot != state["robot"]:
         raise HaclError(f"{path or 'the checkpoint'} says robot '{state['robot']}' but its config '{config.env.robot}'")
-    return config
+    return config.resolved()  # a config saved before runs stored resolved ones: its placeholders, as then
 
 
 def curriculum_for(config: TrainConfig):

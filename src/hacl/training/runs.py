@@ -38,9 +38,9 @@ def _train_and_report(trainer: Trainer, config: TrainConfig, run_dir: Path, prog
 def run_training(config: TrainConfig, progress_fn: ProgressFn | None = None) -> Path:
     """``hacl train``: a new run folder with config, TensorBoard scalars, checkpoints and report.md."""
     trainer = Trainer(config)  # bad names and values fail here, before the run folder exists
-    run_dir = prepare_run_dir(config, resume=False)
+    run_dir = prepare_run_dir(trainer.config, resume=False)  # resolved: the robot's values, not placeholders
     with training_lock(run_dir):
-        _train_and_report(trainer, config, run_dir, progress_fn)
+        _train_and_report(trainer, trainer.config, run_dir, progress_fn)
     return run_dir
 
 
@@ -74,5 +74,5 @@ def resume_training(
     prepare_run_dir(config, resume=True)
     with training_lock(run_dir):
         trainer.load(last)
-        _train_and_report(trainer, config, run_dir, progress_fn)
+        _train_and_report(trainer, trainer.config, run_dir, progress_fn)
     return run_dir

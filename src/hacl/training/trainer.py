@@ -36,7 +36,6 @@ from hacl.envs.model import model_joint_damping
 from hacl.envs.observations import POLICY_DIM
 from hacl.envs.vec_env import HaclVecEnv
 from hacl.errors import HaclError
-from hacl.robots import get_robot
 from hacl.serialization import plain
 from hacl.training.config import TrainConfig
 from hacl.training.fast_update import use_fast_update
@@ -70,13 +69,6 @@ class Progress:
 ProgressFn = Callable[[Progress], None]
 
 
-def initial_action_std(config: TrainConfig) -> float:
-    """The policy's initial action std: the config's, else the robot's."""
-    if config.policy.init_std is not None:
-        return config.policy.init_std
-    return get_robot(config.env.robot).init_action_std
-
-
 def rsl_rl_config(config: TrainConfig) -> dict[str, Any]:
     """The rsl-rl runner/algorithm config dict: teacher actor on `policy` + `extrinsics`, critic on `privileged`."""
     policy = config.policy
@@ -98,7 +90,7 @@ def rsl_rl_config(config: TrainConfig) -> dict[str, Any]:
             "class_name": TeacherActor,
             "encoder_hidden_dims": list(policy.encoder_hidden_dims),
             "latent_dim": policy.latent_dim,
-            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": initial_action_std(config)},
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": config.resolved().policy.init_std},
         },
         "critic": dict(mlp),
         "multi_gpu": None,
@@ -139,6 +131,7 @@ class Trainer:
     """Builds env, curriculum and PPO from a TrainConfig; ``train()`` runs it; checkpoints resume it."""
 
     def __init__(self, config: TrainConfig) -> None:
+        config = config.resolved()
         check_memory(config)
         if config.logger == "wandb" and importlib.util.find_spec("wandb") is None:
             raise HaclError('--logger wandb needs the wandb package: pip install -e ".[wandb]"')
