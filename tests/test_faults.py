@@ -113,7 +113,10 @@ def test_every_fault_is_one_line_nonzero_and_touches_nothing(finished_run):
         (["train", *TINY, *logs, "--policy.activation", "foo"], "activation"),
         (["train", *TINY, *logs, "--ppo.learning-rate", "-1"], "learning_rate"),
         (["train", *TINY, *logs, "--env.robot", "!!python/object/apply:os.system ['true']"], "unknown robot"),
-        (["train", "--resume", run, "--iterations", "abc"], "--iterations: no type matching INT could be instantiated from ['abc']"),
+        (
+            ["train", "--resume", run, "--iterations", "abc"],
+            "--iterations: no type matching INT could be instantiated from ['abc']",
+        ),
         (["train", "--resume", run, "--max-minutes", "nan"], "--max-minutes needs a positive float"),
         (["train", *TINY, *logs, "--max-minutes", "nan"], "max_minutes must be positive"),
         (["train", *TINY, *logs, "--curriculum", "rma"], "must equal ppo.num-steps-per-env (4)"),
