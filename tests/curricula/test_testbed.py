@@ -47,7 +47,13 @@ def test_surrogate_competence_spreads_only_from_what_is_mastered():
     assert learner.competence[edge][0] > 0.5
 
 
-@pytest.mark.parametrize("name", ALL_SAMPLERS)
+LONG_UPDATES = {"hacl", "alp_gmm"}
+"""Samplers whose 10,000 updates train a predictor or refit mixtures (about a minute): integration tests."""
+
+
+@pytest.mark.parametrize(
+    "name", [pytest.param(n, marks=pytest.mark.integration) if n in LONG_UPDATES else n for n in ALL_SAMPLERS]
+)
 def test_probabilities_stay_finite_and_normalised_for_ten_thousand_updates(name):
     grid = CommandGrid(GridConfig(limits=(3.0, 1.0, 2.0), bins=(6, 4, 5), initial=(1.0, 0.5, 1.0)))
     # ALP-GMM refits 9 mixtures per fit; fitting every 1000 episodes keeps the test to ~80 fits.

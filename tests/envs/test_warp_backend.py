@@ -16,6 +16,7 @@ from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.terrains import TerrainConfig
 
 pytest.importorskip("mujoco_warp")
+pytestmark = pytest.mark.integration  # compiles Warp's kernels and steps both backends
 
 STEPS = 200
 DEVICE = os.environ.get("HACL_WARP_DEVICE", "cpu")  # benchmarks/gpu_check.sh sets cuda
