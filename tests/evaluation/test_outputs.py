@@ -101,14 +101,14 @@ def test_an_export_folder_is_a_policy_folder_eval_and_play_take_and_resume_refus
     torch.testing.assert_close(again.student(history), original.student(history))
     config = EvalConfig(vx=(1.0,), wz=(), episodes=1, duration_s=0.5, steady_from_s=0.2)
     assert evaluate_runs([folder], config, tmp_path / "eval")[0]["iteration"] == original.iteration
-    assert play(folder, PlayConfig(vx=1.0, seconds=0.5))["seconds_run"] > 0
+    assert play(folder, PlayConfig(vx=1.0, duration_s=0.5))["seconds_run"] > 0
     export_run(folder, tmp_path / "re-exported")  # an export of an export is the same policy
     with pytest.raises(HaclError, match="exported policy, not a run to resume"):
         resume_training(folder, iterations=10)
 
 
 def test_play_runs_and_renders_a_video(runs, tmp_path):
-    result = play(runs[0], PlayConfig(vx=1.0, seconds=1.0, video=tmp_path / "out.mp4", width=160, height=120))
+    result = play(runs[0], PlayConfig(vx=1.0, duration_s=1.0, video=tmp_path / "out.mp4", width=160, height=120))
     assert result["seconds_run"] > 0
     if result["video_frames"] == 0:
         pytest.skip("no OpenGL backend on this machine: the rollout ran, the video was skipped")
@@ -137,7 +137,7 @@ def test_play_without_an_opengl_backend_says_how_to_get_one_and_still_runs(runs,
         raise mujoco.FatalError("an OpenGL platform library has not been loaded into this process")
 
     monkeypatch.setattr(mujoco, "Renderer", no_gl)
-    result = play(runs[0], PlayConfig(vx=1.0, seconds=0.5, video=tmp_path / "out.mp4"))
+    result = play(runs[0], PlayConfig(vx=1.0, duration_s=0.5, video=tmp_path / "out.mp4"))
     warning = capsys.readouterr().err.strip().splitlines()
     assert len(warning) == 1 and "apt install" in warning[0] and "without a video" in warning[0]
     assert result["seconds_run"] > 0 and result["video_frames"] == 0 and not (tmp_path / "out.mp4").exists()
@@ -170,7 +170,7 @@ def test_play_with_the_viewer_shows_env_0_each_step_and_ends_when_the_window_clo
     monkeypatch.setattr(
         mujoco.viewer, "launch_passive", lambda model, data: opened.append(_FakeViewer(model, data, 10)) or opened[-1]
     )
-    result = play(runs[0], PlayConfig(vx=1.0, seconds=2.0, viewer=True))
+    result = play(runs[0], PlayConfig(vx=1.0, duration_s=2.0, viewer=True))
     (window,) = opened
     assert len(window.shown) == 10 and window.closed and result["seconds_run"] < 1.0  # closed: the rollout ends
     assert not np.array_equal(window.shown[0], window.shown[-1])  # the robot moves in the window

@@ -46,7 +46,8 @@ class PlayConfig:
     vy: float = 0.0
     wz: float = 0.0
     """Commanded yaw rate (rad/s)."""
-    seconds: float = 10.0
+    duration_s: float = 10.0
+    """How long the robot runs (s); the same option as hacl eval's."""
     terrain: str = "flat"
     policy: Literal["student", "teacher"] = "student"
     seed: int = 0
@@ -64,8 +65,8 @@ class PlayConfig:
 
     def __post_init__(self) -> None:
         check_commands("play", vx=(self.vx,), vy=(self.vy,), wz=(self.wz,))
-        if not 0 < self.seconds <= 3600:
-            raise HaclError(f"play: seconds must lie in (0, 3600], got {self.seconds}")
+        if not 0 < self.duration_s <= 3600:
+            raise HaclError(f"play: duration_s must lie in (0, 3600], got {self.duration_s}")
         if self.terrain not in TERRAINS:
             raise HaclError(f"play: unknown terrain '{self.terrain}' (known: {', '.join(TERRAINS)})")
         if self.video is not None:
@@ -91,12 +92,12 @@ class PlayConfig:
 def play(run_dir: Path, config: PlayConfig) -> dict[str, float]:
     """Roll one robot out at the command; returns what it achieved (and writes the video if asked)."""
     policies = load_policies(run_checkpoint(run_dir, config.checkpoint))
-    env_config = eval_env_config(policies.config.env, 1, config.terrain, config.seed, config.seconds)
+    env_config = eval_env_config(policies.config.env, 1, config.terrain, config.seed, config.duration_s)
     command = ((config.vx, config.vy, config.wz),)
     env = LocomotionEnv(env_config, make_curriculum("fixed_command", commands=command))
     frames = _Frames(env, config) if config.video is not None else None
     viewer = _Viewer(env) if config.viewer else None
-    steps = round(config.seconds / env.dt)
+    steps = round(config.duration_s / env.dt)
     every = max(1, round(1.0 / (config.fps * env.dt)))
     velocities, fell_at = [], None
     for step in range(steps):
