@@ -8,9 +8,11 @@ import pytest
 import torch
 import yaml
 
+from hacl.curricula.base import curriculum_config
 from hacl.curricula.hacl import HACLConfig
 from hacl.envs import EnvConfig
 from hacl.envs.model import model_joint_damping
+from hacl.envs.terrains import TerrainConfig
 from hacl.errors import HaclError
 from hacl.provenance import commit, versions
 from hacl.training.config import PolicyConfig, StudentConfig, TrainConfig
@@ -258,3 +260,21 @@ def test_cli_bad_input_is_one_line_and_writes_nothing(tmp_path):
             assert err.strip().endswith(message) or message in err.strip().splitlines()[-1], err
     assert not (tmp_path / "new").exists()
     assert (corrupt / "last.pt").read_bytes() == b"garbage"
+
+
+def test_a_terrain_progression_checkpoint_from_before_the_env_held_its_terms_resumes(tmp_path):
+    """Older checkpoints kept the terrain levels' move counts in the curriculum's state; they resume with them."""
+    env = dataclasses.replace(SMALL.env, terrain=TerrainConfig(kinds=("flat", "rough")), episode_length_s=0.5)
+    config = dataclasses.replace(
+        SMALL, env=env, curriculum=curriculum_config("terrain_progression"), iterations=2, log_dir=tmp_path
+    )
+    run_dir = run_training(config)
+    state = load_checkpoint(last_pt(run_dir))
+    moves = state["env"]["training_terms"]["terrain_levels"]["moves"] + 5
+    older_env = {k: v for k, v in state["env"].items() if k != "training_terms"}
+    older_curriculum = state["curriculum"] | {"sampler": state["curriculum"]["sampler"] | {"moves": moves}}
+    torch.save(state | {"env": older_env, "curriculum": older_curriculum}, last_pt(run_dir))
+    resume_training(run_dir, iterations=3)
+    after = load_checkpoint(last_pt(run_dir))
+    assert "moves" not in after["curriculum"]["sampler"]
+    assert torch.all(after["env"]["training_terms"]["terrain_levels"]["moves"] >= moves)

@@ -179,22 +179,6 @@ class Curriculum(ABC):
         }
         return out | self._frontier_stats(p) | self._stats(p)
 
-    # ----------------------------------------------------------------- hooks on the env (optional)
-    def penalty_scale(self, env_step: int) -> float:
-        """Factor on every penalty term (reward terms with a negative scale) at this env control step.
-
-        1 for a command curriculum; RMA's curriculum (:mod:`hacl.curricula.rma`) ramps it up from 0.03.
-        """
-        return 1.0
-
-    def terrain_levels(
-        self, levels: np.ndarray, walked_m: np.ndarray, commanded_m: np.ndarray, num_levels: int
-    ) -> np.ndarray:
-        """Next terrain level of envs whose episode just ended (an index into the env's ``terrain.kinds``,
-        easiest first, ``num_levels`` of them), from how far each walked and how far its command asked;
-        unchanged by default (:mod:`hacl.curricula.terrain_progression` moves them)."""
-        return levels
-
     # ----------------------------------------------------------------- what samplers provide
     @property
     @abstractmethod

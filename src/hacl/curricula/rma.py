@@ -3,19 +3,14 @@
 RMA's curriculum is on the reward, not on the commands: every penalty coefficient is multiplied by a
 factor ``k`` that starts small (``k0 = 0.03``) and rises geometrically towards full weight,
 ``k <- k ** 0.997`` once per training iteration, so that the policy first learns to move and only then to
-move economically. The env reads it through the curriculum hook :meth:`Curriculum.penalty_scale` and
-applies it to every reward term with a negative scale. Commands come from the fixed command-range
-schedule of :mod:`hacl.curricula.fixed_schedule`, as in legged_gym.
-
-``k`` is a pure function of the env's control-step count (``iteration = step // steps_per_iteration``),
-so a resumed run continues the ramp exactly.
+move economically. That ramp is a training term of the env (:class:`hacl.envs.training_terms.PenaltyRamp`,
+built from this config by :func:`hacl.training.terms.training_terms`); commands come from the fixed
+command-range schedule of :mod:`hacl.curricula.fixed_schedule`, as in legged_gym.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-
-import numpy as np
 
 from hacl.curricula.base import register
 from hacl.curricula.fixed_schedule import FixedSchedule, FixedScheduleConfig
@@ -41,14 +36,7 @@ class RMAConfig(FixedScheduleConfig):
 
 @register
 class RMA(FixedSchedule):
+    """The fixed schedule's commands; the reward's ramp is the env's training term."""
+
     name = "rma"
     config_class = RMAConfig
-
-    def penalty_scale(self, env_step: int) -> float:
-        cfg = self.config
-        iteration = env_step // cfg.steps_per_iteration
-        self._last_penalty_scale = float(cfg.initial_penalty_scale ** (cfg.penalty_exponent**iteration))
-        return self._last_penalty_scale
-
-    def _stats(self, p: np.ndarray) -> dict[str, float]:
-        return {"penalty_scale": getattr(self, "_last_penalty_scale", self.config.initial_penalty_scale)}

@@ -6,7 +6,9 @@ the env's terrains, in the order of ``EnvConfig.terrain.kinds``, are levels of r
 env that walked farther than ``promote_distance_m`` moves up a level, and one that walked less than
 ``demote_fraction`` of the distance its command asked for (``|v_cmd| x episode length``) moves down; an
 env that climbs past the last level is sent to a random level, so that the hardest terrain never
-empties the easy ones (legged_gym). Commands follow the fixed command-range schedule of
+empties the easy ones (legged_gym). The levels are a training term of the env
+(:class:`hacl.envs.training_terms.TerrainLevels`, built from this config by
+:func:`hacl.training.terms.training_terms`); commands follow the fixed command-range schedule of
 :mod:`hacl.curricula.fixed_schedule`. Envs start spread over the levels round-robin.
 """
 
@@ -14,9 +16,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any
-
-import numpy as np
-import torch
 
 from hacl.curricula.base import register
 from hacl.curricula.fixed_schedule import FixedSchedule, FixedScheduleConfig
@@ -38,31 +37,10 @@ class TerrainProgressionConfig(FixedScheduleConfig):
 
 @register
 class TerrainProgression(FixedSchedule):
+    """The fixed schedule's commands; the terrain levels are the env's training term."""
+
     name = "terrain_progression"
     config_class = TerrainProgressionConfig
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        self.moves = np.zeros(2)  # episodes that moved their env up, down (for the log)
-
-    def terrain_levels(
-        self, levels: np.ndarray, walked_m: np.ndarray, commanded_m: np.ndarray, num_levels: int
-    ) -> np.ndarray:
-        cfg = self.config
-        up = walked_m > cfg.promote_distance_m
-        down = (walked_m < cfg.demote_fraction * commanded_m) & ~up
-        new = np.maximum(levels + up.astype(np.int64) - down.astype(np.int64), 0)
-        past_top = new >= num_levels
-        new[past_top] = self.rng.integers(0, num_levels, int(past_top.sum()))
-        self.moves += (up.sum(), down.sum())
-        return new
-
-    def _state(self) -> dict[str, Any]:
-        return super()._state() | {"moves": torch.from_numpy(self.moves.copy())}
-
     def _load_state(self, state: dict[str, Any]) -> None:
-        super()._load_state(state)
-        self.moves = state["moves"].numpy().copy()
-
-    def _stats(self, p: np.ndarray) -> dict[str, float]:
-        return {"terrain_moves_up": float(self.moves[0]), "terrain_moves_down": float(self.moves[1])}
+        super()._load_state({k: v for k, v in state.items() if k != "moves"})  # older states held the term's

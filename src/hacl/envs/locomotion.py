@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import time
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,7 @@ from hacl.envs.model import build_model, leg_dofs
 from hacl.envs.physics import make_physics
 from hacl.envs.randomization import COLUMN, COM_OFFSET, PRIVILEGED_PARAMETERS, sample_parameters
 from hacl.envs.terrain_layout import TerrainLayout
+from hacl.envs.training_terms import TrainingTerm
 from hacl.errors import HaclError
 from hacl.robots import LEGS, NUM_JOINTS
 
@@ -87,8 +89,14 @@ def env_buffers(latency_steps: int, history_length: int) -> tuple[Buffer, ...]:
 class LocomotionEnv:
     """Velocity tracking for ``num_envs`` robots; numpy in, numpy out (see :mod:`hacl.envs.vec_env`)."""
 
-    def __init__(self, config: EnvConfig, curriculum: Curriculum | None = None) -> None:
+    def __init__(
+        self, config: EnvConfig, curriculum: Curriculum | None = None, training_terms: Sequence[TrainingTerm] = ()
+    ) -> None:
         self.curriculum = curriculum
+        self.training_terms = tuple(training_terms)
+        """What training changes in the env as it runs (hacl.envs.training_terms), in the order they act."""
+        self.penalty_scale = 1.0
+        """Factor on every penalty term of the reward (a training term may ramp it)."""
         self.model, self.robot, terrain_geoms = build_model(config)
         self.config = config = with_robot_defaults(config, self.robot)
         self.num_envs = n = config.num_envs
@@ -204,6 +212,8 @@ class LocomotionEnv:
     def step(self, actions: np.ndarray) -> StepResult:
         """One control step of every env: act, simulate, measure, reward, terminate, reset, observe."""
         cfg = self.config
+        for term in self.training_terms:
+            term.at_step(self)
         bad_action = self._act(actions)
         start = time.perf_counter()
         blown_up = self._simulate()
@@ -211,8 +221,7 @@ class LocomotionEnv:
         start = now
         data = self._measure()
         values = terms.reward_values(data, cfg.rewards)
-        penalty = 1.0 if self.curriculum is None else self.curriculum.penalty_scale(self.step_count)
-        weighted = terms.weighted_rewards(values, cfg.rewards, self.dt, penalty)
+        weighted = terms.weighted_rewards(values, cfg.rewards, self.dt, self.penalty_scale)
         rewards = np.sum(list(weighted.values()), axis=0)
         if cfg.only_positive_rewards:
             rewards = np.maximum(rewards, 0.0)
@@ -329,10 +338,8 @@ class LocomotionEnv:
         if len(ids) == 0:
             return {}
         r_lin, r_ang = self._finish_segments(ids)
-        if self.curriculum is not None and len(self.terrain.kinds) > 1:
-            commanded = np.linalg.norm(self.commands[ids, :2], axis=1) * self.config.episode_length_s
-            walked, count = self.episode_distance[ids], len(self.terrain.kinds)
-            self.terrain.place(ids, self.curriculum.terrain_levels(self.terrain_level[ids], walked, commanded, count))
+        for term in self.training_terms:
+            term.at_reset(self, ids)
         steps = np.maximum(self.steps_run[ids], 1)
         return episode_log(
             self.commands[ids], self.commands[:, 0].max(), r_lin, r_ang, steps, self.episode_return[ids], self.dt
@@ -406,6 +413,7 @@ class LocomotionEnv:
             "physics": {name: torch.from_numpy(np.array(self.physics.bind(name))) for name in self.PHYSICS},
             "buffers": {name: torch.from_numpy(np.array(getattr(self, name))) for name in self.saved_buffers},
             "observations": {k: torch.from_numpy(v.copy()) for k, v in self.observations.items()},
+            "training_terms": {term.name: term.state_dict() for term in self.training_terms},
         }
 
     def load_state_dict(self, state: dict) -> None:
@@ -423,6 +431,9 @@ class LocomotionEnv:
         self.rng.bit_generator.state = state["rng"]
         self.state = obs_terms.read_state(self.qpos, self.qvel)
         self.observations = {k: v.numpy().copy() for k, v in state["observations"].items()}
+        saved_terms = state.get("training_terms", {})  # none in a checkpoint written before the env held them
+        for term in self.training_terms:
+            term.load_state_dict(saved_terms.get(term.name, {}))
 
     @property
     def saved_buffers(self) -> tuple[str, ...]:

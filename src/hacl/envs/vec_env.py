@@ -8,6 +8,8 @@ policy observations, oldest first: the student's input).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import torch
 from rsl_rl.env import VecEnv
@@ -16,13 +18,20 @@ from tensordict import TensorDict
 from hacl.curricula.base import Curriculum
 from hacl.envs.config import EnvConfig
 from hacl.envs.locomotion import LocomotionEnv
+from hacl.envs.training_terms import TrainingTerm
 
 
 class HaclVecEnv(VecEnv):
     """rsl-rl adapter; the physics and the curriculum stay in numpy on the CPU."""
 
-    def __init__(self, config: EnvConfig, curriculum: Curriculum | None = None, device: str = "cpu") -> None:
-        self.env = LocomotionEnv(config, curriculum)
+    def __init__(
+        self,
+        config: EnvConfig,
+        curriculum: Curriculum | None = None,
+        device: str = "cpu",
+        training_terms: Sequence[TrainingTerm] = (),
+    ) -> None:
+        self.env = LocomotionEnv(config, curriculum, training_terms)
         self.cfg = config
         self.num_envs = config.num_envs
         self.num_actions = self.env.num_actions
@@ -36,6 +45,10 @@ class HaclVecEnv(VecEnv):
             batch_size=[self.num_envs],
             device=self.device,
         )
+
+    def training_term_stats(self) -> dict[str, float]:
+        """The log statistics of the env's training terms (RMA's penalty scale, the terrain moves)."""
+        return {k: float(v) for term in self.env.training_terms for k, v in term.stats().items()}
 
     def get_observations(self) -> TensorDict:
         return self._tensordict(self.env.observations)

@@ -32,7 +32,6 @@ from rsl_rl.utils.log_writer import LogWriter
 from tensordict import TensorDict
 from torch.utils.tensorboard import SummaryWriter
 
-from hacl.envs.model import model_joint_damping
 from hacl.envs.observations import POLICY_DIM
 from hacl.envs.vec_env import HaclVecEnv
 from hacl.errors import HaclError
@@ -50,6 +49,7 @@ from hacl.training.run_folder import (
     restoring,
     save_checkpoint,
 )
+from hacl.training.terms import moved_into_the_env, training_terms
 
 
 @dataclasses.dataclass(frozen=True)
@@ -139,7 +139,8 @@ class Trainer:
         torch.manual_seed(config.seed)
         env_config = dataclasses.replace(config.env, seed=config.seed)
         self.curriculum = curriculum_for(config)
-        self.env = HaclVecEnv(env_config, self.curriculum, device=config.device)
+        terms = training_terms(config, self.curriculum)
+        self.env = HaclVecEnv(env_config, self.curriculum, device=config.device, training_terms=terms)
         with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the models; the run folder has the config
             self.alg: PPO = PPO.construct_algorithm(
                 self.env.get_observations(), self.env, rsl_rl_config(config), config.device
@@ -153,9 +154,6 @@ class Trainer:
             student.num_learning_epochs,
             student.num_mini_batches,
         )
-        self.final_damping = self.env.env.model.dof_damping[self.env.env.leg_dofs].copy()
-        self.start_damping = model_joint_damping(env_config) if config.damping_warmup_iterations else self.final_damping
-        """Where the damping warm-up starts and ends (the env's own damping), per leg joint."""
         self.iteration = 0
         self.stop_requested: str | None = None
         """The signal (SIGINT, SIGTERM) that asked training to stop after the current iteration."""
@@ -200,7 +198,7 @@ class Trainer:
             use_fast_update(self.alg)
             self.distillation.load_state_dict(state["student"])
             self.curriculum.load_state_dict(state["curriculum"])
-            self.env.env.load_state_dict(state["env"])
+            self.env.env.load_state_dict(moved_into_the_env(state))
         self.alg.learning_rate = state["learning_rate"]
         self.torch_rng = state["torch_rng"]
         self.iteration = int(state["iteration"])
@@ -241,12 +239,12 @@ class Trainer:
         with self._stop_on_signals():
             while self.iteration < until:
                 start = time.perf_counter()
-                self._warm_up_damping()
                 student_drives = self.config.student.student_drives(self.iteration)
                 run_iteration = self._dagger_iteration if student_drives else self._ppo_iteration
                 obs, metrics, collected = run_iteration(obs, steps)
                 self.iteration += 1
                 metrics |= {f"curriculum/{k}": float(v) for k, v in self.curriculum.stats().items()}
+                metrics |= {f"curriculum/{k}": v for k, v in self.env.training_term_stats().items()}
                 elapsed = time.perf_counter() - start
                 collect = collected - start
                 metrics |= {
@@ -288,15 +286,6 @@ class Trainer:
         writer = WandbLogWriter(str(run_dir), self.config.wandb_project)
         writer.store_config(self.config.env, plain(self.config))
         return writer
-
-    def _warm_up_damping(self) -> None:
-        """The leg joints' damping of this iteration (``damping_warmup_iterations``); from the iteration that ends
-        the warm-up on, the env's own."""
-        warmup = self.config.damping_warmup_iterations
-        if self.iteration <= warmup and warmup > 0:
-            share = 1.0 - self.iteration / warmup
-            env = self.env.env
-            env.dof_damping[:, env.leg_dofs] = self.final_damping + share * (self.start_damping - self.final_damping)
 
     def _ppo_iteration(self, obs: TensorDict, steps: int) -> tuple[TensorDict, dict[str, float], float]:
         """The teacher's rollout, its PPO update and the student's update on the same histories."""
