@@ -154,8 +154,8 @@ main options:
                             256-128-64 MLPs (2 cores: ~2.4 s an iteration); gpu: the same recipe at the
                             paper's 4096 envs and 512-256-128 on CUDA and MuJoCo Warp; paper: the paper's
                             setup as printed. Default: gpu where torch sees CUDA, else cpu.
-  --resume RUN              continue the run folder RUN from its last checkpoint, exactly (only --iterations
-                            and --max-minutes may be given again)
+  --resume RUN              continue the run folder RUN from its last checkpoint, exactly (only --iterations,
+                            --max-minutes and --checkpoint iter_NNNNN.pt, to continue from an earlier one)
   --curriculum NAME         the command sampler (default hacl); --curriculum.OPTION VALUE sets its options
   --iterations N            PPO iterations (default 1500)
   --max-minutes M           stop (checkpoint, report) after the iteration that passes M minutes
@@ -181,6 +181,8 @@ class ResumeOptions:
 
     iterations: int | None = None
     max_minutes: float | None = None
+    checkpoint: str = "last.pt"
+    """The checkpoint to continue from (``iter_00300.pt``); one before the last resumes once the later are gone."""
 
     def __post_init__(self) -> None:
         for flag, kind, value in (
@@ -289,7 +291,8 @@ def train(args: list[str]) -> None:
         if rest:
             given = " ".join(rest)
             raise HaclError(
-                f"--resume continues a run with its own config; only --iterations and --max-minutes, not {given}"
+                f"--resume continues a run with its own config; only --iterations, --max-minutes and --checkpoint, "
+                f"not {given}"
             )
         config = None
     else:
@@ -325,7 +328,7 @@ def train(args: list[str]) -> None:
     try:
         if flags.resume is not None:
             _note_versions([flags.resume])
-            run_dir = resume_training(flags.resume, resume.iterations, progress, resume.max_minutes)
+            run_dir = resume_training(flags.resume, resume.iterations, progress, resume.max_minutes, resume.checkpoint)
         else:
             run_dir = run_training(config, progress)
     finally:  # so that an interruption's line starts on a line of its own

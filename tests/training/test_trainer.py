@@ -165,7 +165,7 @@ def test_unwritable_log_dir_fails_before_training(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     with pytest.raises(HaclError, match="cannot write to"):
-        prepare_run_dir(dataclasses.replace(SMALL, log_dir=blocker), resume=False)
+        prepare_run_dir(dataclasses.replace(SMALL, log_dir=blocker))
 
 
 def test_a_nan_in_one_env_does_not_reach_the_optimiser():
@@ -248,7 +248,7 @@ def test_cli_bad_input_is_one_line_and_writes_nothing(tmp_path):
     for args, message in [
         (["--resume", str(tmp_path / "run")], "is not a readable hacl checkpoint"),
         (["--resume", str(tmp_path / "run"), "--max-minutes", "soon"], "--max-minutes: no type matching FLOAT"),
-        (["--resume", str(tmp_path / "run"), "--seed", "3"], "only --iterations and --max-minutes"),
+        (["--resume", str(tmp_path / "run"), "--seed", "3"], "only --iterations, --max-minutes and --checkpoint"),
         (["--robot", "go3"], None),
         (["--env.robot", "go3", "--log-dir", str(tmp_path / "new")], "unknown robot 'go3'"),
         (["--env.num-envs", "-5", "--log-dir", str(tmp_path / "new")], "num_envs must be >= 1"),
@@ -278,3 +278,18 @@ def test_a_terrain_progression_checkpoint_from_before_the_env_held_its_terms_res
     after = load_checkpoint(last_pt(run_dir))
     assert "moves" not in after["curriculum"]["sampler"]
     assert torch.all(after["env"]["training_terms"]["terrain_levels"]["moves"] >= moves)
+
+
+def test_resume_from_an_earlier_checkpoint_refuses_to_overwrite_then_retrains_the_same(tmp_path):
+    run_dir = run_training(dataclasses.replace(SMALL, iterations=4, log_dir=tmp_path, run_name="run"))
+    original = load_checkpoint(last_pt(run_dir, "iter_00004.pt"))["ppo"]["actor_state_dict"]
+    with pytest.raises(HaclError, match=r"2 checkpoint\(s\) after iter_00002.pt \(iter_00004.pt, last.pt\)"):
+        resume_training(run_dir, iterations=4, checkpoint="iter_00002.pt")
+    assert load_checkpoint(last_pt(run_dir))["iteration"] == 4  # nothing was touched
+    last_pt(run_dir, "iter_00004.pt").unlink()
+    last_pt(run_dir).unlink()
+    resume_training(run_dir, iterations=4, checkpoint="iter_00002.pt")
+    again = load_checkpoint(last_pt(run_dir))
+    assert again["iteration"] == 4
+    for name, weights in original.items():
+        torch.testing.assert_close(again["ppo"]["actor_state_dict"][name], weights, rtol=0, atol=0)

@@ -216,16 +216,13 @@ def _holds_files(folder: Path) -> bool:
     return any(p.is_file() or p.is_symlink() for p in folder.rglob("*"))
 
 
-def prepare_run_dir(config: TrainConfig, resume: bool) -> Path:
-    """Create (or, to resume, find) the run folder, failing early and clearly if it cannot be written.
+def prepare_run_dir(config: TrainConfig) -> Path:
+    """Create a new run's folder, failing early and clearly if it cannot be written.
 
     A new run never reuses a folder that holds any file (a finished run, a killed one, or someone else's
     files): only ``--resume`` continues one. Empty folders are fine.
     """
     run_dir = config.run_dir
-    if resume:
-        run_checkpoint(run_dir)
-        return run_dir
     if run_dir.exists() and not run_dir.is_dir():
         raise HaclError(f"{run_dir} is a file, not a run folder: pick another --run-name or --log-dir")
     if run_dir.is_dir() and _holds_files(run_dir):

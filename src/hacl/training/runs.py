@@ -10,9 +10,13 @@ from hacl.provenance import record_commit
 from hacl.training.config import TrainConfig
 from hacl.training.report import write_report
 from hacl.training.run_folder import (
+    LAST,
     check_not_training,
     check_resumable,
+    checkpoint_iteration,
+    checkpoint_path,
     config_from_checkpoint,
+    iteration_checkpoints,
     load_checkpoint,
     prepare_run_dir,
     run_checkpoint,
@@ -38,7 +42,7 @@ def _train_and_report(trainer: Trainer, config: TrainConfig, run_dir: Path, prog
 def run_training(config: TrainConfig, progress_fn: ProgressFn | None = None) -> Path:
     """``hacl train``: a new run folder with config, TensorBoard scalars, checkpoints and report.md."""
     trainer = Trainer(config)  # bad names and values fail here, before the run folder exists
-    run_dir = prepare_run_dir(trainer.config, resume=False)  # resolved: the robot's values, not placeholders
+    run_dir = prepare_run_dir(trainer.config)  # resolved: the robot's values, not placeholders
     with training_lock(run_dir):
         _train_and_report(trainer, trainer.config, run_dir, progress_fn)
     return run_dir
@@ -49,14 +53,17 @@ def resume_training(
     iterations: int | None = None,
     progress_fn: ProgressFn | None = None,
     max_minutes: float | None = None,
+    checkpoint: str = LAST,
 ) -> Path:
-    """``hacl train --resume RUN``: continue RUN from checkpoints/last.pt to ``iterations`` (default: the run's),
-    within ``max_minutes`` of this invocation (default: the run's budget, if it had one)."""
+    """``hacl train --resume RUN``: continue RUN from ``checkpoint`` (default checkpoints/last.pt) to
+    ``iterations`` (default: the run's), within ``max_minutes`` of this invocation (default: the run's budget, if
+    it had one). An earlier checkpoint resumes only once the later ones are gone: nothing is overwritten."""
     run_dir = Path(run_dir)
     check_not_training(run_dir)  # before anything else: its checkpoints may be mid-write
-    last = run_checkpoint(run_dir)
+    last = run_checkpoint(run_dir, checkpoint)
     state = load_checkpoint(last)
     check_resumable(state, last)  # before any env is built
+    check_nothing_after(run_dir, state["iteration"], checkpoint)
     saved = config_from_checkpoint(state, last)
     config = dataclasses.replace(
         saved,
@@ -71,8 +78,20 @@ def resume_training(
             " (pass a larger --iterations)"
         )
     trainer = Trainer(config)
-    prepare_run_dir(config, resume=True)
     with training_lock(run_dir):
         trainer.load(last)
         _train_and_report(trainer, trainer.config, run_dir, progress_fn)
     return run_dir
+
+
+def check_nothing_after(run_dir: Path, iteration: int, checkpoint: str) -> None:
+    """One line if ``run_dir`` holds checkpoints past ``iteration``, which resuming from it would overwrite."""
+    later = [p.name for p in iteration_checkpoints(run_dir) if checkpoint_iteration(p) > iteration]
+    final = checkpoint_path(run_dir)
+    if final.exists() and checkpoint != LAST and load_checkpoint(final)["iteration"] > iteration:
+        later.append(LAST)
+    if later:
+        raise HaclError(
+            f"{run_dir} has {len(later)} checkpoint(s) after {checkpoint} ({', '.join(later)}): resuming from it "
+            "would overwrite them; delete them first (or resume a copy of the folder without them)"
+        )
