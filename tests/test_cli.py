@@ -67,7 +67,7 @@ def test_bad_option_and_impossible_grid_are_one_line(tmp_path):
 
 @pytest.mark.integration
 def test_wrong_typed_curriculum_option_is_one_line_before_any_folder(tmp_path):
-    """Issue 11: typed curriculum options are checked by the parser, before the run folder exists."""
+    """Typed curriculum options are checked by the parser, before the run folder exists."""
     log_dir = tmp_path / "runs"
     for args in (
         ("--curriculum.kappa", "abc"),
@@ -84,7 +84,7 @@ def test_wrong_typed_curriculum_option_is_one_line_before_any_folder(tmp_path):
 
 @pytest.mark.integration
 def test_impossible_training_options_are_one_line_before_any_folder(tmp_path):
-    """Issue 13: PPO, policy, env and run-name values that cannot train are refused by the parser."""
+    """PPO, policy, env and run-name values that cannot train are refused by the parser."""
     log_dir = tmp_path / "runs"
     for args, says in (
         (("--ppo.num-mini-batches", "0"), "num_mini_batches must be >= 1"),

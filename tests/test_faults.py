@@ -1,4 +1,4 @@
-"""Fault injection through the CLI (issue 13): every bad input, damaged checkpoint and misused folder is one
+"""Fault injection through the CLI: every bad input, damaged checkpoint and misused folder is one
 line on stderr, no traceback, a non-zero exit, and the files that were there before are byte-identical.
 
 The cases run as ``hacl.cli.main`` calls inside one child Python (one import of torch and MuJoCo instead of

@@ -211,7 +211,7 @@ def _forward_rewards(commands, rng):
 
 @pytest.mark.parametrize("predictor", ["gru", "mlp"])
 def test_default_rule_ranks_bins_by_predicted_return_and_keeps_the_frontier(predictor):
-    """Issue 11: after 200 updates the default HACL draws vx > 0 at least twice as often as vx < 0, and the
+    """After 200 updates the default HACL draws vx > 0 at least twice as often as vx < 0, and the
     forward frontier still gets at least half its share of the active volume."""
     c = make_curriculum("hacl", predictor=predictor, seed=0, expansion=NO_EXPANSION)
     rng = np.random.default_rng(0)

@@ -75,7 +75,7 @@ def test_sample_accepts_env_ids_of_any_kind():
 
 
 def test_every_sampler_starts_uniform_by_volume_over_its_initial_box(sampler_name):
-    """Issue 11 (eq. 9 by overlap): before any update the commands are uniform in the initial box, so a
+    """Eq. 9 by overlap: before any update the commands are uniform in the initial box, so a
     cell only partly inside it gets only that part's share. The self-paced Gaussian is the exception: its
     initial distribution is a Gaussian by definition (Klink et al.)."""
     if sampler_name == "self_paced":

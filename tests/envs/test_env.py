@@ -183,7 +183,7 @@ class StandStillRecorder(FixedCommand):
 
 
 def test_a_fall_after_two_seconds_scores_as_a_failure_for_the_curriculum():
-    """Issue 11: the curriculum's r_lin is the episode's sum over its full length (Margolis et al.)."""
+    """The curriculum's r_lin is the episode's sum over its full length (Margolis et al.)."""
     recorder = StandStillRecorder()
     env = LocomotionEnv(dataclasses.replace(QUIET, episode_length_s=20.0), recorder)
     for step in range(env.max_episode_steps):

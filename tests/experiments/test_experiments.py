@@ -134,7 +134,7 @@ def test_a_signal_stops_the_sweep_instead_of_counting_as_a_failed_attempt(tmp_pa
 
 
 def test_a_crashed_trial_is_recorded_by_its_exception_and_place():
-    """Issue 13: a crash's record was the caret line of its traceback ("    ^")."""
+    """A crash is recorded by its exception and where it was raised, not by its traceback's caret line."""
     from hacl.experiments.sweep import failure_line
 
     try:

@@ -111,7 +111,7 @@ DAMPINGS = [(name, None) for name in NAMES] + [("go1", "model"), ("go2", 0.0), (
 
 @pytest.mark.parametrize(("name", "joint_damping"), DAMPINGS)
 def test_every_env_stands_5s_under_zero_action_with_domain_randomisation(name, joint_damping):
-    """Issue 12: payload, COM offset, friction, restitution, motor and gain factors, latency all drawn (no
+    """Payload, COM offset, friction, restitution, motor and gain factors, latency all drawn (no
     pushes): no env of 64 may end before its 5 s are up (under kp 20 a Mini Cheetah lost 57 of 192)."""
     from hacl.envs.locomotion import LocomotionEnv
 
@@ -131,9 +131,9 @@ def test_every_env_stands_5s_under_zero_action_with_domain_randomisation(name, j
 
 @pytest.mark.parametrize("name", NAMES)
 def test_every_robot_survives_its_initial_action_noise(name):
-    """Issue 12: a fresh policy acts with Gaussian noise of the robot's ``init_action_std``; at most 3 envs in 10
+    """A fresh policy acts with Gaussian noise of the robot's ``init_action_std``; at most 3 envs in 10
     may end within 2 s under it (DR on), or PPO's first lesson is to fall (a Mini Cheetah at std 1.0: 92 %). The
-    Go1 without the model's joint damping: 25 % (0 % with it), and it learns (docs/results.md, session 17)."""
+    Go1 without the model's joint damping: 25 % (0 % with it), and it learns (docs/log.md)."""
     from hacl.envs.locomotion import LocomotionEnv
 
     n, robot = 128, ROBOTS[name]
