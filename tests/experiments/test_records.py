@@ -2,9 +2,13 @@
 
 import math
 
+import pytest
+from scipy import stats
+
 from hacl.evaluation.statistics import format_ci, summarise
 from hacl.experiments.definitions import TrialSpec
 from hacl.experiments.records import run_record
+from hacl.experiments.tables import verdict, welch
 
 
 def _row(vx, wz, achieved, success):
@@ -24,7 +28,8 @@ def test_record_reads_the_top_commands_tracking_and_terrains():
     flat = [_row(1.0, 0.0, 1.0, 1.0), _row(6.0, 0.0, 5.2, 0.75), _row(7.0, 0.0, 3.0, 0.25), _row(0.0, 2.0, 0.0, 1.0)]
     stairs = [_row(1.0, 0.0, 0.8, 1.0), _row(6.0, 0.0, 2.0, 0.0)]
     evaluation = {"iteration": 9, "results": {"flat": {"nominal": flat}, "stairs": {"nominal": stairs}}}
-    history = [{"curriculum/vx_max": 1.0}, {"curriculum/vx_max": 2.5, "episode/r_lin": 0.8, "perf/wall_s": 120.0}]
+    history = [{"iteration": 1.0, "curriculum/vx_max": 1.0}]
+    history.append({"iteration": 2.0, "curriculum/vx_max": 2.5, "episode/r_lin": 0.8, "perf/wall_s": 120.0})
     record = run_record("go1_hacl_s0", TrialSpec(), evaluation, history, 4000, "hacl")
     assert (record.vx_command_top, record.vx_at_top, record.success_at_top) == (7.0, 3.0, 0.25)
     assert record.top_speed == 5.2  # the fastest command with success >= 0.5
@@ -32,8 +37,35 @@ def test_record_reads_the_top_commands_tracking_and_terrains():
     assert record.wz_at_top == 1.8 and record.vx_max_reached == 2.5 and record.train_minutes == 2.0
     assert record.tracking_at(6.0).vx_achieved == 5.2 and math.isnan(record.tracking_at(4.0).vx_achieved)
     assert record.terrain("stairs").top_speed == 0.8 and math.isnan(record.terrain("gaps").top_speed)
+    assert math.isnan(record.bar_iteration) and record.box_vx_max == () and math.isnan(record.box_at(300))
     row = record.csv_row()
     assert row["tracking_vx_6"] == 5.2 and row["top_speed_stairs"] == 0.8 and "tracking" not in row
+
+
+def test_record_keeps_the_box_at_300_600_900_the_bar_and_the_drift_at_4():
+    flat = [_row(4.0, 0.0, 4.1, 1.0) | {"lateral_drift_m": 0.7}, _row(7.0, 0.0, 6.5, 1.0)]
+    evaluation = {"iteration": 900, "results": {"flat": {"nominal": flat}}}
+    history = [
+        {"iteration": float(i), "curriculum/vx_max": i / 100, "episode/r_lin_forward_1ms": 0.9 * (i >= 146)}
+        for i in range(1, 901)
+    ]
+    history[-1]["perf/wall_s"] = 3600.0
+    record = run_record("go1_hacl_s0", TrialSpec(), evaluation, history, 2000, "hacl")
+    assert record.box_vx_max == ((300, 3.0), (600, 6.0), (900, 9.0)) and record.box_at(600) == 6.0
+    assert record.bar_iteration == 150 and record.drift_at_4 == 0.7  # its 5-iteration mean passes 0.8 at 150
+    assert record.csv_row()["box_vx_max_at_900"] == 9.0
+
+
+def test_welch_comparison_says_ahead_behind_or_not_resolved():
+    ahead = welch([6.8, 7.0, 6.9], [6.0, 6.2, 6.1])
+    se = math.sqrt(2 * 0.01 / 3)  # both samples: variance 0.01, n 3; Welch's df = 4
+    assert ahead[0] == pytest.approx(0.8) and ahead[1] == pytest.approx(0.8 - stats.t.ppf(0.975, 4) * se)
+    assert verdict(*ahead[1:], (3, 3), "vx") == "the default HACL is ahead in vx"
+    assert verdict(*welch([6.0, 6.2, 6.1], [6.8, 7.0, 6.9])[1:], (3, 3), "vx") == "the default HACL is behind in vx"
+    assert verdict(*welch([6.0, 7.0], [6.4, 6.6])[1:], (2, 2), "vx").startswith("not resolved at this n (n = 2")
+    single = welch([6.8], [6.1, 6.3])
+    assert single[0] == pytest.approx(0.6) and math.isnan(single[1])
+    assert "needs two seeds a row" in verdict(*single[1:], (1, 2), "vx")
 
 
 def test_one_mean_ci_format():

@@ -15,8 +15,11 @@ import numpy as np
 
 from hacl.evaluation.report import top_speed
 from hacl.plotting import latest, series
+from hacl.training.report import milestones
 
 NAN = math.nan
+BOX_AT = (300, 600, 900)
+"""Iterations at which a record keeps the command box's reach (the hour scale's evaluations and its end)."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +62,12 @@ class RunRecord:
     wz_at_top: float
     top_speed: float
     vx_max_reached: float
+    box_vx_max: tuple[tuple[int, float], ...]
+    """(iteration, the command box's vx_max then) at :data:`BOX_AT` (those the run reached)."""
+    bar_iteration: float
+    """The first iteration of the 1 m/s learning bar (hacl.training.report.milestones); NaN if never reached."""
+    drift_at_4: float
+    """Lateral drift (m) over an episode at the 4 m/s forward command."""
     r_lin_last: float
     train_minutes: float
     tracking: tuple[CommandTracking, ...]
@@ -68,14 +77,18 @@ class RunRecord:
         """The forward command ``vx`` (NaNs if the run's evaluation did not command it)."""
         return next((t for t in self.tracking if t.vx_command == vx), CommandTracking(vx, NAN, NAN))
 
+    def box_at(self, iteration: int) -> float:
+        """The command box's vx_max at ``iteration`` (NaN if the run did not log it)."""
+        return next((vx for it, vx in self.box_vx_max if it == iteration), NAN)
+
     def terrain(self, name: str) -> TerrainTopSpeed:
         return next((t for t in self.terrains if t.terrain == name), TerrainTopSpeed(name, NAN, NAN, NAN))
 
     def csv_row(self) -> dict[str, Any]:
         """The record as one flat ``results.csv`` row (an output format; nothing reads it back)."""
-        row = {
-            f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in ("tracking", "terrains")
-        }
+        nested = ("tracking", "terrains", "box_vx_max")
+        row = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in nested}
+        row |= {f"box_vx_max_at_{it}": vx for it, vx in self.box_vx_max}
         for t in self.tracking:
             row[f"tracking_vx_{t.vx_command:g}"] = t.vx_achieved
             row[f"tracking_success_{t.vx_command:g}"] = t.success
@@ -126,6 +139,11 @@ def run_record(
         wz_at_top=_at(flat, wz=wz_top).get("wz_achieved", NAN),
         top_speed=top_speed(flat).get("vx_achieved", NAN),
         vx_max_reached=float(np.nanmax(series(history, "curriculum/vx_max"))),
+        box_vx_max=tuple(
+            (int(row["iteration"]), float(row["curriculum/vx_max"])) for row in history if row["iteration"] in BOX_AT
+        ),
+        bar_iteration=next((float(it) for what, it, _ in milestones(history) if what.startswith("r_lin")), NAN),
+        drift_at_4=_at(flat, vx=4.0).get("lateral_drift_m", NAN),
         r_lin_last=latest(history).get("episode/r_lin", NAN),
         train_minutes=history[-1].get("perf/wall_s", NAN) / 60,
         tracking=tuple(

@@ -9,7 +9,6 @@ exit non-zero after everything else is written.
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 from collections import defaultdict
@@ -25,7 +24,7 @@ import numpy as np
 
 from hacl.envs.config import BACKENDS
 from hacl.errors import HaclError
-from hacl.evaluation.statistics import finite_mean, summarise
+from hacl.evaluation.statistics import finite_mean
 from hacl.experiments import definitions
 from hacl.experiments.records import RunRecord, run_record
 from hacl.experiments.sweep import (
@@ -38,12 +37,10 @@ from hacl.experiments.sweep import (
     is_done,
     trained_at,
 )
+from hacl.experiments.tables import GROUP_BY, grouped, table_markdown
 from hacl.plotting import series, write_csv
 from hacl.provenance import commit
 from hacl.serialization import portable
-from hacl.training.config import TrainConfig
-
-GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum", "fig4": "bins", "morphology": "robot"}
 
 
 @dataclass(frozen=True)
@@ -174,109 +171,6 @@ def trial_record(name: str, scale: str, trial: Trial, history: list[dict[str, fl
     spec = definitions.spec_of(trial.name, name, scale)
     bins = int(np.prod(trial.train.grid.bins))
     return run_record(trial.name, spec, evaluation_of(trial), history, bins, definitions.row_label(spec.curriculum))
-
-
-def grouped(records: list[RunRecord], key: str) -> dict[Any, list[RunRecord]]:
-    groups: dict[Any, list[RunRecord]] = defaultdict(list)
-    for record in records:
-        groups[getattr(record, key)].append(record)
-    return dict(groups)
-
-
-def _paper(value: Any, digits: int = 2) -> str:
-    return "–" if value is None else f"{value:.{digits}f}" if isinstance(value, float) else str(value)
-
-
-def table_markdown(
-    name: str,
-    scale: str,
-    example: TrainConfig,
-    rows: list[RunRecord],
-    failed: list[Outcome],
-    trained: int,
-    wall: float,
-    commits: list[str] = (),
-) -> str:
-    """``example``: one trial's config (the sizes every run shares); ``commits``: what the runs trained at."""
-    info = definitions.SCALES[scale]
-    seeds = sorted({*info.seeds, *info.extra_seeds})
-    trained_at_line = f"Runs trained at commit(s) {', '.join(commits)}. " if commits else ""
-    lines = [
-        f"# {definitions.EXPERIMENTS[name]}",
-        "",
-        f"Scale `{scale}`: {info.description} (preset `{info.preset}`: {example.env.num_envs} envs, "
-        f"{'-'.join(map(str, example.policy.hidden_dims))} MLPs, {info.iterations} iterations, seeds {seeds}). "
-        f"{trained_at_line}{trained} run(s) trained or finished by this "
-        f"call in {wall / 60:.1f} min; the others were reused. Cells: mean ± 95 % CI over seeds (n). "
-        "Evaluation: the student policy, deterministic, at fixed commands (`hacl eval`). Our S lies in [0, 1], "
-        "higher is better, a fall scoring 0 for the rest of the episode (docs/evaluation.md); the paper's S is "
-        "another scale (~1000s), so only the ordering compares. "
-        "training (min): each run's training wall time, summed over resumes (it depends on what else shared the "
-        "machine; evaluation not included).",
-        "",
-    ]
-    if name in ("table2", "table3", "fig3", "fig4", "morphology"):
-        key = GROUP_BY[name]
-        paper = {"table2": definitions.PAPER_TABLE2, "table3": definitions.PAPER_TABLE3}.get(name, {})
-        vx_top = rows[0].vx_command_top if rows else 7.0
-        head = f"| {key} | vx at {vx_top:g} m/s (paper) | vx at {vx_top:g} m/s | vx at 6 m/s | top speed | "
-        head += "success at top cmd | S (paper) | S | CoT | box vx_max reached | training (min) |"
-        lines += [head, "|" + " --- |" * 11]
-        for group, members in grouped(rows, key).items():
-            ref = paper.get(group, {})
-            lines.append(
-                f"| {ref.get('label', group)} | {_paper(ref.get('vx_at_7'))} "
-                f"| {summarise([r.vx_at_top for r in members])} "
-                f"| {summarise([r.tracking_at(6.0).vx_achieved for r in members])} "
-                f"| {summarise([r.top_speed for r in members])} "
-                f"| {summarise([r.success_at_top for r in members])} | {_paper(ref.get('S'))} "
-                f"| {summarise([r.S_at_top for r in members], 3)} | {summarise([r.CoT_at_top for r in members])} "
-                f"| {summarise([r.vx_max_reached for r in members], 1)} "
-                f"| {summarise([r.train_minutes for r in members], 1)} |"
-            )
-        lines += tracking_markdown(rows, key)
-    if name == "terrain":
-        terrains = [t.terrain for t in rows[0].terrains] if rows else []
-        flat = [r.terrain("flat").top_speed for r in rows]
-        lines += [
-            "| terrain | top speed (m/s) | vs flat | success at top speed | lateral drift (m) |",
-            "|" + " --- |" * 5,
-        ]
-        for terrain in terrains:
-            tops = [r.terrain(terrain) for r in rows]
-            speeds = [t.top_speed for t in tops]
-            ratio = [s / f if f else math.nan for s, f in zip(speeds, flat, strict=True)]
-            lines.append(
-                f"| {terrain} | {summarise(speeds)} | {summarise([100 * x for x in ratio], 0)} % "
-                f"| {summarise([t.success for t in tops])} | {summarise([t.lateral_drift_m for t in tops])} |"
-            )
-    if failed:
-        lines += ["", "## Failed runs (after one retry)", ""] + [f"- `{o.name}`: {o.error}" for o in failed]
-    lines += ["", "Per-run numbers: `results.csv`; commit and config of every run: `runs.json`.", ""]
-    return "\n".join(lines)
-
-
-def tracking_markdown(rows: list[RunRecord], key: str) -> list[str]:
-    """Achieved vx and success at every forward command, per group: the whole sweep, not only its top."""
-    commands = sorted({t.vx_command for r in rows for t in r.tracking})
-    lines = [
-        "",
-        "## Tracking at each forward command (wz = 0)",
-        "",
-        "Cells: achieved vx (m/s) over the steady part of the episodes, mean ± 95 % CI over the seeds that "
-        "had any steady time (n); then success (still up at the end), mean over all seeds.",
-        "",
-        f"| {key} | " + " | ".join(f"{c:g} m/s" for c in commands) + " |",
-        "|" + " --- |" * (len(commands) + 1),
-    ]
-    for group, members in grouped(rows, key).items():
-        cells = []
-        for c in commands:
-            at = [r.tracking_at(c) for r in members]
-            rate = finite_mean([t.success for t in at])
-            cells.append(f"{summarise([t.vx_achieved for t in at])}, {100 * rate:.0f} %")
-        lines.append(f"| {group} | " + " | ".join(cells) + " |")
-    return lines
 
 
 def plot_experiment(name: str, histories: dict[str, list[dict[str, float]]], rows: list[RunRecord], out: Path) -> None:

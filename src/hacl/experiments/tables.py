@@ -1,0 +1,201 @@
+"""An experiment's table.md: a row per curriculum (predictor, bin count, robot) with every seed's numbers as
+mean ± 95 % CI and n, the paper's figures beside them, the tracking at every command, and for Tables II and III
+each row against the default HACL by Welch's t (ahead, behind, or not resolved at this n)."""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from typing import Any
+
+from scipy import stats
+
+from hacl.evaluation.statistics import finite_mean, summarise
+from hacl.experiments import definitions
+from hacl.experiments.records import BOX_AT, RunRecord
+from hacl.training.config import TrainConfig
+
+GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum", "fig4": "bins", "morphology": "robot"}
+"""The record field each experiment's rows are made of."""
+REFERENCE = {"table2": "hacl", "table3": "gru"}
+"""The row every other row is compared with: the default HACL (its GRU predictor in Table III)."""
+
+
+def grouped(records: list[RunRecord], key: str) -> dict[Any, list[RunRecord]]:
+    groups: dict[Any, list[RunRecord]] = defaultdict(list)
+    for record in records:
+        groups[getattr(record, key)].append(record)
+    return dict(groups)
+
+
+def _paper(value: Any, digits: int = 2) -> str:
+    return "–" if value is None else f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+
+
+def table_markdown(
+    name: str,
+    scale: str,
+    example: TrainConfig,
+    rows: list[RunRecord],
+    failed: list[Any],
+    trained: int,
+    wall: float,
+    commits: list[str] = (),
+) -> str:
+    """``example``: one trial's config (the sizes every run shares); ``commits``: what the runs trained at;
+    ``failed``: the sweep's failed outcomes (name and error)."""
+    info = definitions.SCALES[scale]
+    seeds = sorted({*info.seeds, *info.extra_seeds})
+    trained_at_line = f"Runs trained at commit(s) {', '.join(commits)}. " if commits else ""
+    lines = [
+        f"# {definitions.EXPERIMENTS[name]}",
+        "",
+        f"Scale `{scale}`: {info.description} (preset `{info.preset}`: {example.env.num_envs} envs, "
+        f"{'-'.join(map(str, example.policy.hidden_dims))} MLPs, {info.iterations} iterations, seeds {seeds}). "
+        f"{trained_at_line}{trained} run(s) trained or finished by this "
+        f"call in {wall / 60:.1f} min; the others were reused. Cells: mean ± 95 % CI over seeds (n). "
+        "Evaluation: the student policy, deterministic, at fixed commands (`hacl eval`), 8 episodes each. Our S "
+        "lies in [0, 1], higher is better, a fall scoring 0 for the rest of the episode (docs/evaluation.md); the "
+        "paper's S is another scale (~1000s), so only the ordering compares.",
+        "",
+        "Columns: achieved vx and the share of episodes still up at the end (success) at 7 and 6 m/s; top speed "
+        "(the fastest command with success >= 0.5); lateral drift over an episode at 4 m/s; S and CoT at 7 m/s; "
+        f"the command box's vx_max at iterations {' / '.join(map(str, BOX_AT))}; the iteration of the 1 m/s bar "
+        "(episode-mean r_lin >= 0.8 on forward ~1 m/s commands, 5-iteration mean; – if never); training wall "
+        "time summed over resumes (it depends on what else shared the machine; evaluation not included).",
+        "",
+    ]
+    if name in GROUP_BY:
+        lines += _main_table(name, rows) + tracking_markdown(rows, GROUP_BY[name])
+    if name in REFERENCE:
+        lines += comparison_markdown(rows, GROUP_BY[name], REFERENCE[name])
+    if name == "terrain":
+        lines += _terrain_table(rows)
+    if failed:
+        lines += ["", "## Failed runs (after one retry)", ""] + [f"- `{o.name}`: {o.error}" for o in failed]
+    lines += ["", "Per-run numbers: `results.csv`; commit and config of every run: `runs.json`.", ""]
+    return "\n".join(lines)
+
+
+def _main_table(name: str, rows: list[RunRecord]) -> list[str]:
+    key = GROUP_BY[name]
+    paper = {"table2": definitions.PAPER_TABLE2, "table3": definitions.PAPER_TABLE3}.get(name, {})
+    lines = [
+        f"| {key} | vx at 7 (paper) | vx at 7 | success at 7 | vx at 6 | success at 6 | top speed | drift at 4 (m) "
+        f"| S (paper) | S | CoT | box vx_max at {' / '.join(map(str, BOX_AT))} | 1 m/s bar (iteration) "
+        "| training (min) |",
+        "|" + " --- |" * 14,
+    ]
+    for group, members in grouped(rows, key).items():
+        ref = paper.get(group, {})
+        at6, at7 = [r.tracking_at(6.0) for r in members], [r.tracking_at(7.0) for r in members]
+        box = " / ".join(summarise([r.box_at(it) for r in members], 1) for it in BOX_AT)
+        lines.append(
+            f"| {ref.get('label', group)} | {_paper(ref.get('vx_at_7'))} "
+            f"| {summarise([t.vx_achieved for t in at7])} | {summarise([t.success for t in at7])} "
+            f"| {summarise([t.vx_achieved for t in at6])} | {summarise([t.success for t in at6])} "
+            f"| {summarise([r.top_speed for r in members])} | {summarise([r.drift_at_4 for r in members])} "
+            f"| {_paper(ref.get('S'))} | {summarise([r.S_at_top for r in members], 3)} "
+            f"| {summarise([r.CoT_at_top for r in members])} | {box} "
+            f"| {summarise([r.bar_iteration for r in members], 0)} "
+            f"| {summarise([r.train_minutes for r in members], 1)} |"
+        )
+    return lines
+
+
+def tracking_markdown(rows: list[RunRecord], key: str) -> list[str]:
+    """Achieved vx and success at every forward command, per group: the whole sweep, not only its top."""
+    commands = sorted({t.vx_command for r in rows for t in r.tracking})
+    lines = [
+        "",
+        "## Tracking at each forward command (wz = 0)",
+        "",
+        "Cells: achieved vx (m/s) over the steady part of the episodes, mean ± 95 % CI over the seeds that "
+        "had any steady time (n); then success (still up at the end), mean over all seeds.",
+        "",
+        f"| {key} | " + " | ".join(f"{c:g} m/s" for c in commands) + " |",
+        "|" + " --- |" * (len(commands) + 1),
+    ]
+    for group, members in grouped(rows, key).items():
+        cells = []
+        for c in commands:
+            at = [r.tracking_at(c) for r in members]
+            rate = finite_mean([t.success for t in at])
+            cells.append(f"{summarise([t.vx_achieved for t in at])}, {100 * rate:.0f} %")
+        lines.append(f"| {group} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def welch(a: list[float], b: list[float]) -> tuple[float, float, float]:
+    """Mean of ``a`` minus mean of ``b`` and its 95 % confidence interval by Welch's t (unequal variances);
+    NaN bounds with fewer than two finite values on a side, or no spread on either."""
+    a = [x for x in a if math.isfinite(x)]
+    b = [x for x in b if math.isfinite(x)]
+    if not a or not b:
+        return math.nan, math.nan, math.nan
+    difference = finite_mean(a) - finite_mean(b)
+    if min(len(a), len(b)) < 2 or (len(set(a)) == 1 and len(set(b)) == 1):
+        return difference, math.nan, math.nan
+    interval = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
+    return difference, float(interval.low), float(interval.high)
+
+
+def verdict(low: float, high: float, counts: tuple[int, int], what: str) -> str:
+    """One sentence on a difference's 95 % interval: ahead, behind, or not resolved at this n."""
+    if not (math.isfinite(low) and math.isfinite(high)):
+        return f"not resolved at this n (n = {counts[0]} and {counts[1]}; Welch's t needs two seeds a row)"
+    if low > 0:
+        return f"the default HACL is ahead in {what}"
+    if high < 0:
+        return f"the default HACL is behind in {what}"
+    return f"not resolved at this n (n = {counts[0]} and {counts[1]}: the interval holds 0)"
+
+
+def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list[str]:
+    """Each row against the reference row at 7 m/s: the difference in achieved vx and in success, 95 % CI."""
+    groups = grouped(rows, key)
+    if reference not in groups:
+        return []
+    base = groups[reference]
+    lines = [
+        "",
+        f"## The default HACL (`{reference}`) against each row, at 7 m/s",
+        "",
+        "Differences are the default's mean minus the row's, with the 95 % CI of Welch's t over seeds.",
+        "",
+        f"| {key} | n | difference in vx at 7 (m/s) | difference in success at 7 | what it shows |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for group, members in groups.items():
+        if group == reference:
+            continue
+        counts = (len(base), len(members))
+        cells, sentences = [], []
+        for what, field in (("vx at 7 m/s", "vx_achieved"), ("success at 7 m/s", "success")):
+            ours = [getattr(r.tracking_at(7.0), field) for r in base]
+            theirs = [getattr(r.tracking_at(7.0), field) for r in members]
+            difference, low, high = welch(ours, theirs)
+            interval = f" [{low:+.2f}, {high:+.2f}]" if math.isfinite(low) else ""
+            cells.append(f"{difference:+.2f}{interval}" if math.isfinite(difference) else "–")
+            sentences.append(verdict(low, high, counts, what))
+        shows = sentences[0] if sentences[0] == sentences[1] else "; ".join(sentences)
+        lines.append(f"| {group} | {counts[0]}, {counts[1]} | {cells[0]} | {cells[1]} | {shows} |")
+    return lines
+
+
+def _terrain_table(rows: list[RunRecord]) -> list[str]:
+    terrains = [t.terrain for t in rows[0].terrains] if rows else []
+    flat = [r.terrain("flat").top_speed for r in rows]
+    lines = [
+        "| terrain | top speed (m/s) | vs flat | success at top speed | lateral drift (m) |",
+        "|" + " --- |" * 5,
+    ]
+    for terrain in terrains:
+        tops = [r.terrain(terrain) for r in rows]
+        speeds = [t.top_speed for t in tops]
+        ratio = [s / f if f else math.nan for s, f in zip(speeds, flat, strict=True)]
+        lines.append(
+            f"| {terrain} | {summarise(speeds)} | {summarise([100 * x for x in ratio], 0)} % "
+            f"| {summarise([t.success for t in tops])} | {summarise([t.lateral_drift_m for t in tops])} |"
+        )
+    return lines
