@@ -1,6 +1,7 @@
 """Training at small scale: exact resume, determinism, checkpoints that refuse to be misread, faults."""
 
 import dataclasses
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -293,3 +294,7 @@ def test_resume_from_an_earlier_checkpoint_refuses_to_overwrite_then_retrains_th
     assert again["iteration"] == 4
     for name, weights in original.items():
         torch.testing.assert_close(again["ppo"]["actor_state_dict"][name], weights, rtol=0, atol=0)
+    # killed between its two saves: last.pt one step behind the newest iter_ file, which a plain resume redoes
+    shutil.copy(last_pt(run_dir, "iter_00002.pt"), last_pt(run_dir))
+    resume_training(run_dir, iterations=4)
+    assert load_checkpoint(last_pt(run_dir))["iteration"] == 4

@@ -63,7 +63,8 @@ def resume_training(
     last = run_checkpoint(run_dir, checkpoint)
     state = load_checkpoint(last)
     check_resumable(state, last)  # before any env is built
-    check_nothing_after(run_dir, state["iteration"], checkpoint)
+    if checkpoint != LAST:  # last.pt may lag the newest iter_ file of a run killed between the two saves
+        check_nothing_after(run_dir, state["iteration"], checkpoint)
     saved = config_from_checkpoint(state, last)
     config = dataclasses.replace(
         saved,
@@ -88,7 +89,7 @@ def check_nothing_after(run_dir: Path, iteration: int, checkpoint: str) -> None:
     """One line if ``run_dir`` holds checkpoints past ``iteration``, which resuming from it would overwrite."""
     later = [p.name for p in iteration_checkpoints(run_dir) if checkpoint_iteration(p) > iteration]
     final = checkpoint_path(run_dir)
-    if final.exists() and checkpoint != LAST and load_checkpoint(final)["iteration"] > iteration:
+    if final.exists() and load_checkpoint(final)["iteration"] > iteration:
         later.append(LAST)
     if later:
         raise HaclError(
