@@ -1,13 +1,15 @@
-"""Every option of `hacl train` says what it is: its help line is more than its default."""
+"""Every option of `hacl train` says what it is (its help line is more than its default), and choices are listed."""
 
 import contextlib
 import io
 import itertools
+import typing
 
 import pytest
 
 from hacl.cli import main
 from hacl.curricula import CURRICULA
+from hacl.experiments import definitions
 from hacl.training.config import TRAINING_CURRICULA
 
 
@@ -35,3 +37,18 @@ def test_every_train_option_has_a_help_line(monkeypatch):
 @pytest.mark.parametrize("name", [n for n in sorted(CURRICULA) if n in TRAINING_CURRICULA])
 def test_every_curriculum_option_has_a_help_line(name, monkeypatch):
     assert _without_help(_help_of_each_option(["train", "--curriculum", name, "--help-config"], monkeypatch)) == []
+
+
+def _help_text(args: list[str], monkeypatch) -> str:
+    monkeypatch.setenv("COLUMNS", "100")
+    captured = io.StringIO()
+    with contextlib.redirect_stdout(captured), pytest.raises(SystemExit):
+        main(args)
+    return captured.getvalue()
+
+
+def test_choices_are_listed_for_the_scale_the_engine_and_the_backend(monkeypatch):
+    text = _help_text(["experiment", "--help"], monkeypatch)
+    assert "--scale {smoke,hour,paper}" in text and "--engine {local,ray}" in text and "--backend {cpu,warp}" in text
+    assert set(typing.get_args(definitions.ScaleName)) == set(definitions.SCALES)
+    assert "--env.backend {cpu,warp}" in _help_text(["train", "--help-config"], monkeypatch)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 from hacl.curricula.base import curriculum_config, curriculum_label, sampler_name
 from hacl.curricula.hacl import HACLConfig
@@ -54,7 +55,9 @@ SWEEP = EvalConfig()
 """The hour scale's evaluation: forward commands 1-7 m/s, turns 1-3 rad/s, 8 episodes each (with the drift
 at 4 m/s that every evaluation reports)."""
 
-SCALES: dict[str, Scale] = {
+ScaleName = Literal["smoke", "hour", "paper"]
+"""The names of :data:`SCALES`."""
+SCALES: dict[ScaleName, Scale] = {
     "smoke": Scale(
         preset="cpu",
         iterations=2,

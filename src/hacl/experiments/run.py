@@ -14,7 +14,7 @@ import time
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import matplotlib
 
@@ -47,14 +47,15 @@ from hacl.serialization import portable
 class ExperimentConfig:
     """``hacl experiment``: which experiment, how big, where, and on what."""
 
-    scale: str = "smoke"
-    """smoke (seconds, tests), cpu (hours on 2 cores), paper (the paper's size: a GPU box or a cluster)."""
+    scale: definitions.ScaleName = "smoke"
+    """smoke (seconds a run, tests), hour (900 iterations of the cpu preset: about an hour a run on 2 cores),
+    paper (the paper's size: a GPU box or a cluster)."""
     out: Path = Path("results")
     runs: Path | None = None
     """Where the run folders (checkpoints) go, one pool per scale (``<runs>/<scale>/<name>``); None: ``<out>/runs``.
     Given, each finished run's small outputs are archived under ``<out>/runs/<scale>/<name>/`` (to commit), and an
     archived run is never trained again."""
-    engine: str = "local"
+    engine: Literal["local", "ray"] = "local"
     """local (this machine) or ray (Ray Tune: a local Ray, or a cluster with --ray-address)."""
     workers: int = 1
     """local: trials at once (each in its own process)."""
@@ -67,7 +68,7 @@ class ExperimentConfig:
     cpus_per_trial: int = 1
     device: str = "cpu"
     """Where each run's PPO update and student train (e.g. cuda)."""
-    backend: str = "cpu"
+    backend: Literal["cpu", "warp"] = "cpu"
     """Each run's physics: cpu (mujoco.batch) or warp (MuJoCo Warp; on a GPU if there is one)."""
 
     def __post_init__(self) -> None:
