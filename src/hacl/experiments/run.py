@@ -14,13 +14,14 @@ import time
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+import tyro
 
 from hacl.envs.config import BACKENDS
 from hacl.errors import HaclError
@@ -68,8 +69,9 @@ class ExperimentConfig:
     cpus_per_trial: int = 1
     device: str = "cpu"
     """Where each run's PPO update and student train (e.g. cuda)."""
-    backend: Literal["cpu", "warp"] = "cpu"
-    """Each run's physics: cpu (mujoco.batch) or warp (MuJoCo Warp; on a GPU if there is one)."""
+    backend: Annotated[Literal["cpu", "warp"], tyro.conf.arg(name="env.backend")] = "cpu"
+    """Each run's physics (``--env.backend``, as hacl train names it): cpu (mujoco.batch) or warp (MuJoCo Warp;
+    on a GPU if there is one)."""
 
     def __post_init__(self) -> None:
         if self.scale not in definitions.SCALES:
