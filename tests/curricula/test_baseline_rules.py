@@ -1,10 +1,13 @@
 """grid_adaptive and fixed_schedule follow their sources' update rules (Margolis et al.; legged_gym)."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 from hacl.curricula import make_curriculum
 from hacl.curricula.grid import GridConfig
+from hacl.envs.training_terms import ScheduleClock
 
 
 def _cell(grid, vx, vy, wz):
@@ -48,13 +51,23 @@ def test_grid_adaptive_never_weights_cells_behind_a_reverse_limit():
 
 def test_fixed_schedule_is_judged_once_per_episode_length_and_widens_vx_only():
     c = make_curriculum("fixed_schedule")
+    clock = ScheduleClock(c)
     good = (np.zeros(4, dtype=np.int64), np.full(4, 0.9), np.full(4, 0.9))
-    c.update(*good, env_step=999, episode_steps=1000)
-    np.testing.assert_allclose(c.half_width, c.grid.initial)  # not a judging step
-    c.update(*good, env_step=1000, episode_steps=1000)
+
+    def step(taken):  # the env's clock before a step, which its episodes end in: `taken` + 1 steps in
+        clock.at_step(SimpleNamespace(step_count=taken, max_episode_steps=1000))
+
+    step(998)
+    c.update(*good)
+    np.testing.assert_allclose(c.half_width, c.grid.initial)  # step 999: not a judging step
+    step(999)
+    c.update(*good)
     np.testing.assert_allclose(c.half_width, c.grid.initial + np.array([0.5, 0.0, 0.0]))
-    c.update(good[0], np.full(4, 0.7), good[2], env_step=2000, episode_steps=1000)  # below 0.8: stays
+    step(1999)
+    c.update(good[0], np.full(4, 0.7), good[2])  # below 0.8: stays
     np.testing.assert_allclose(c.half_width, c.grid.initial + np.array([0.5, 0.0, 0.0]))
+    c = make_curriculum("fixed_schedule")
+    c.update(*good)
     c.update(*good)  # no clock (the surrogate test bed): judged at every call
     np.testing.assert_allclose(c.half_width, c.grid.initial + np.array([1.0, 0.0, 0.0]))
     every_axis = make_curriculum("fixed_schedule", grow_axes=("vx", "vy", "wz"))

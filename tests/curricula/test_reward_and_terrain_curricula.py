@@ -48,8 +48,9 @@ def test_a_run_builds_the_terms_its_config_asks_for():
         config = TrainConfig(curriculum=curriculum_config(curriculum), damping_warmup_iterations=warmup)
         return [type(t).__name__ for t in training_terms(config, make_curriculum(curriculum, seed=0))]
 
-    assert names("rma") == ["PenaltyRamp"] and names("terrain_progression") == ["TerrainLevels"]
-    assert names("fixed_schedule") == [] and names("hacl", warmup=400) == ["DampingWarmup"]
+    assert names("rma") == ["PenaltyRamp", "ScheduleClock"]
+    assert names("terrain_progression") == ["ScheduleClock", "TerrainLevels"]
+    assert names("fixed_schedule") == ["ScheduleClock"] and names("hacl", warmup=400) == ["DampingWarmup"]
 
 
 def test_rma_scales_only_the_penalty_terms_of_the_env_reward():

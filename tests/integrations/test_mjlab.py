@@ -44,11 +44,11 @@ def test_every_command_comes_from_the_sampler_and_every_segment_reaches_it_once(
         drawn.extend(zip(bins.tolist(), map(tuple, commands.tolist()), strict=True))
         return bins, commands
 
-    def recording_update(bins, r_lin, r_ang, env_step=None, episode_steps=None, commands=None):
+    def recording_update(bins, r_lin, r_ang, commands=None):
         events.extend(zip(np.asarray(bins).tolist(), map(tuple, np.asarray(commands).tolist()), strict=True))
         assert np.all((np.asarray(r_lin) >= 0) & (np.asarray(r_lin) <= 1))
         assert np.all((np.asarray(r_ang) >= 0) & (np.asarray(r_ang) <= 1))
-        update(bins, r_lin, r_ang, env_step, episode_steps, commands)
+        update(bins, r_lin, r_ang, commands=commands)
 
     sampler.sample, sampler.update = recording_sample, recording_update
     env.reset()

@@ -65,8 +65,6 @@ class Curriculum(ABC):
         self.num_updates = 0
         self.num_episodes = 0
         self.num_dropped = 0
-        self.clock: tuple[int, int] | None = None
-        """(env control step, steps per full episode) of the last update, when the caller has a clock."""
         self.event_commands: np.ndarray | None = None
         """(n, 3) commands of the events of the current update, when the caller passed them (else None)."""
 
@@ -83,20 +81,14 @@ class Curriculum(ABC):
         bin_ids: Any,
         r_lin: Any,
         r_ang: Any,
-        env_step: int | None = None,
-        episode_steps: int | None = None,
         commands: Any = None,
     ) -> None:
         """Feed the episode means of finished episodes, in time order. Non-finite rewards are dropped.
 
-        ``env_step`` (the env's control-step count when they ended) and ``episode_steps`` (its full episode
-        length) are the env's clock, kept in :attr:`clock` for samplers judged on it (legged_gym's schedule
-        judges once per episode length); a caller without a clock (the surrogate test bed) leaves them None.
         ``commands`` (n, 3), the commands :meth:`sample` gave those episodes, let eq. 10 judge a box's edge
         only on episodes commanded beyond the previous edge (:mod:`hacl.curricula.expansion`); without them
         an episode is judged by its bin alone.
         """
-        self.clock = None if env_step is None or episode_steps is None else (int(env_step), int(episode_steps))
         bins = np.asarray(_numpy(bin_ids), dtype=np.int64).reshape(-1)
         lin = np.asarray(_numpy(r_lin), dtype=np.float64).reshape(-1)
         ang = np.asarray(_numpy(r_ang), dtype=np.float64).reshape(-1)

@@ -1,11 +1,12 @@
 """``fixed_schedule``: uniform commands in a box that widens by a fixed rule (legged_gym's command curriculum).
 
 Two rules, as config:
-- ``reward`` (legged_gym, Rudin et al. 2022): once per episode length of the env's clock (every
-  ``episode_steps`` control steps), the episodes ending at that step are judged: if their mean ``r_lin``
-  (divided by the full episode length) exceeds ``reward_fraction`` of its maximum (1.0), the box widens by
-  the grid's step on the ``grow_axes`` (legged_gym: lin_vel_x only). A caller without a clock (the
-  surrogate test bed, one batch of whole episodes per call) is judged at every call;
+- ``reward`` (legged_gym, Rudin et al. 2022): once per episode length of the env's clock, the episodes ending
+  at that step are judged: if their mean ``r_lin`` (divided by the full episode length) exceeds
+  ``reward_fraction`` of its maximum (1.0), the box widens by the grid's step on the ``grow_axes`` (legged_gym:
+  lin_vel_x only). The env's clock is a training term (:class:`hacl.envs.training_terms.ScheduleClock` sets
+  :attr:`FixedSchedule.judging` before each step); without one (the surrogate test bed, one batch of whole
+  episodes per call) every call is judged;
 - ``episodes``: the ``grow_axes`` widen by the step every ``every_episodes`` episodes, whatever happens.
 
 Commands are uniform in the box (cells weighted by their volume inside it), with no per-bin memory.
@@ -52,6 +53,8 @@ class FixedSchedule(Curriculum):
         super().__init__(grid, config, seed)
         self._half_width = grid.initial.copy()
         self._growth = np.where(np.isin(AXES, config.grow_axes), grid.step, 0.0)
+        self.judging = True
+        """Whether the reward rule judges the next update's episodes (an env's clock says when)."""
 
     @property
     def half_width(self) -> np.ndarray:
@@ -71,8 +74,7 @@ class FixedSchedule(Curriculum):
             for _ in range(after - before):
                 self._grow()
             return
-        judged_now = self.clock is None or self.clock[0] % self.clock[1] == 0
-        if judged_now and r_lin.mean() > cfg.reward_fraction:
+        if self.judging and r_lin.mean() > cfg.reward_fraction:
             self._grow()
 
     def _state(self) -> dict[str, Any]:

@@ -329,8 +329,7 @@ class LocomotionEnv:
         steps = self.steps_run[ids]
         r_lin, r_ang = curriculum_signal(self.episode_r_lin[ids], self.episode_r_ang[ids], steps, np.maximum(left, 0))
         if self.curriculum is not None and len(ids):
-            clock = (self.step_count, self.max_episode_steps)
-            self.curriculum.update(self.bins[ids], r_lin, r_ang, *clock, self.commands[ids])
+            self.curriculum.update(self.bins[ids], r_lin, r_ang, commands=self.commands[ids])
         return r_lin, r_ang
 
     def _finish_episodes(self, ids: np.ndarray) -> dict[str, float]:

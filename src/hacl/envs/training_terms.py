@@ -1,11 +1,12 @@
 """Training terms: what training changes in the env while it runs, beside the command sampler.
 
-mjlab and Isaac Lab call these curriculum terms. Here there are three: RMA's penalty ramp (the reward's
+mjlab and Isaac Lab call these curriculum terms. Here there are four: RMA's penalty ramp (the reward's
 curriculum of Kumar et al. 2021), the terrain levels of a terrain progression (legged_gym's terrain
-curriculum) and the damping warm-up of the fast recipe. A term acts on the env at two moments, before each
-control step (:meth:`TrainingTerm.at_step`) and when episodes end (:meth:`TrainingTerm.at_reset`, with their
-env ids); it owns its state, which is checkpointed with the env, and its log statistics. The command sampler
-(:class:`hacl.curricula.base.Curriculum`) stays what it is: ``sample``, ``update``, ``state_dict``, ``stats``.
+curriculum), the clock of legged_gym's command schedule and the damping warm-up of the fast recipe. A term
+acts on the env at two moments, before each control step (:meth:`TrainingTerm.at_step`) and when episodes end
+(:meth:`TrainingTerm.at_reset`, with their env ids); it owns its state, which is checkpointed with the env, and
+its log statistics. The command sampler (:class:`hacl.curricula.base.Curriculum`) stays what it is:
+``sample``, ``update``, ``state_dict``, ``stats``.
 """
 
 from __future__ import annotations
@@ -124,3 +125,16 @@ class DampingWarmup(TrainingTerm):
         if iteration <= self.iterations:
             share = 1.0 - iteration / self.iterations
             env.dof_damping[:, env.leg_dofs] = self.final + share * (self.start - self.final)
+
+
+class ScheduleClock(TrainingTerm):
+    """legged_gym judges its command schedule once per episode length of the env's clock: before each step,
+    this tells the schedule (``FixedSchedule.judging``) whether the episodes that end in it are judged."""
+
+    name = "schedule_clock"
+
+    def __init__(self, schedule: Any) -> None:
+        self.schedule = schedule
+
+    def at_step(self, env: LocomotionEnv) -> None:
+        self.schedule.judging = (env.step_count + 1) % env.max_episode_steps == 0  # the count once it is taken

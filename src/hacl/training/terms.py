@@ -5,20 +5,23 @@ from __future__ import annotations
 from typing import Any
 
 from hacl.curricula.base import Curriculum
+from hacl.curricula.fixed_schedule import FixedScheduleConfig
 from hacl.curricula.rma import RMAConfig
 from hacl.curricula.terrain_progression import TerrainProgressionConfig
 from hacl.envs.model import model_joint_damping
-from hacl.envs.training_terms import DampingWarmup, PenaltyRamp, TerrainLevels, TrainingTerm
+from hacl.envs.training_terms import DampingWarmup, PenaltyRamp, ScheduleClock, TerrainLevels, TrainingTerm
 from hacl.training.config import TrainConfig
 
 
 def training_terms(config: TrainConfig, curriculum: Curriculum) -> list[TrainingTerm]:
-    """RMA's penalty ramp and a terrain progression's levels (from their curriculum configs, which name rows of
-    the paper's Table II) and the recipe's damping warm-up (``damping_warmup_iterations``)."""
+    """From the curriculum config: RMA's penalty ramp, a terrain progression's levels and the clock of legged_gym's
+    schedule (which rma and terrain_progression command by); and the recipe's damping warm-up."""
     terms: list[TrainingTerm] = []
     chosen = config.curriculum
     if isinstance(chosen, RMAConfig):
         terms.append(PenaltyRamp(chosen.initial_penalty_scale, chosen.penalty_exponent, chosen.steps_per_iteration))
+    if isinstance(chosen, FixedScheduleConfig) and chosen.rule == "reward":  # rma and terrain_progression too
+        terms.append(ScheduleClock(curriculum))
     if isinstance(chosen, TerrainProgressionConfig):
         terms.append(TerrainLevels(chosen.promote_distance_m, chosen.demote_fraction, curriculum.rng))
     if config.damping_warmup_iterations > 0:
