@@ -1,4 +1,4 @@
-out: /tmp/tb/readings
+out: results/testbed/readings_of_eq7
 samplers:
 - hacl
 - hacl:weight_rule=bump
