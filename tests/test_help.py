@@ -3,6 +3,7 @@
 import contextlib
 import io
 import itertools
+import re
 import typing
 
 import pytest
@@ -53,3 +54,11 @@ def test_choices_are_listed_for_the_scale_the_engine_and_the_backend(monkeypatch
         assert listed in text, listed
     assert set(typing.get_args(definitions.ScaleName)) == set(definitions.SCALES)
     assert "--env.backend {cpu,warp}" in _help_text(["train", "--help-config"], monkeypatch)
+
+
+def test_the_main_options_of_train_help_are_real_options(monkeypatch, capsys):
+    main(["train", "--help"])
+    listed = set(re.findall(r"^  (--[a-z.-]+)", capsys.readouterr().out, flags=re.MULTILINE))
+    config = set(_help_of_each_option(["train", "--help-config"], monkeypatch))
+    own = {"--preset", "--resume", "--curriculum", "--help-config"}  # hacl train's own flags
+    assert {"--iterations", "--seed", "--logger", "--preset"} <= listed and listed - own <= config

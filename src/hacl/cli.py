@@ -151,7 +151,7 @@ TensorBoard events, report.md and training.png.
 
 main options:
   --preset {cpu,gpu,paper}  a recipe at a size. cpu: the recipe that reaches the paper's speeds, 1024 envs and
-                            256-128-64 MLPs (2 cores: ~2.4 s an iteration); gpu: the same recipe at the
+                            256-128-64 MLPs (2 cores: ~2.5-3 s an iteration); gpu: the same recipe at the
                             paper's 4096 envs and 512-256-128 on CUDA and MuJoCo Warp; paper: the paper's
                             setup as printed. Default: gpu where torch sees CUDA, else cpu.
   --resume RUN              continue the run folder RUN from its last checkpoint, exactly (only --iterations,
@@ -163,6 +163,7 @@ main options:
   --env.robot NAME          go1, go2 or mini_cheetah (default go1)
   --log-dir DIR             where the run folder is made (default runs); --run-name NAME names it
   --device DEVICE           where PPO and the student train: cpu, cuda, cuda:1
+  --logger wandb            also log to Weights & Biases (pip install -e ".[wandb]"); default TensorBoard only
   --help-config             every option, with its help and default; after --curriculum NAME, the sampler's"""
 
 
