@@ -4,6 +4,7 @@ import contextlib
 import csv
 import dataclasses
 import json
+import shutil
 import subprocess
 import sys
 
@@ -182,3 +183,12 @@ def test_play_with_the_viewer_and_no_display_is_one_line(runs, monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     with pytest.raises(HaclError, match="--viewer needs a display"):
         PlayConfig(viewer=True)
+
+
+def test_a_run_trained_on_a_gpu_plays_on_a_machine_without_one(runs, tmp_path):
+    gpu_run = tmp_path / "gpu_run"
+    shutil.copytree(runs[0], gpu_run)
+    last = gpu_run / "checkpoints" / "last.pt"
+    state = torch.load(last, weights_only=True)
+    torch.save(state | {"config": state["config"] | {"device": "cuda"}}, last)
+    assert play(gpu_run, PlayConfig(vx=1.0, duration_s=0.5))["seconds_run"] > 0

@@ -12,7 +12,7 @@ from hacl.cli import _parse
 from hacl.curricula.grid import CommandGrid, GridConfig
 from hacl.errors import HaclError
 from hacl.training.config import PRESETS, PresetName, TrainConfig, apply_preset, default_preset
-from hacl.training.trainer import rsl_rl_config
+from hacl.training.trainer import Trainer, rsl_rl_config
 
 
 def test_paper_is_the_papers_setup_and_cpu_adds_the_recipe_at_two_core_size():
@@ -35,8 +35,12 @@ def test_paper_is_the_papers_setup_and_cpu_adds_the_recipe_at_two_core_size():
 
 
 def test_gpu_is_the_cpu_recipe_at_the_papers_size_on_cuda(monkeypatch):
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    on_a_laptop = apply_preset(TrainConfig(), "gpu")  # a GPU run's config reads anywhere (its folder evaluates) ...
     with pytest.raises(HaclError, match="device 'cuda' is not available here"):
-        apply_preset(TrainConfig(), "gpu")  # a machine without CUDA is told so
+        Trainer(on_a_laptop)  # ... but a machine without CUDA cannot train it, and is told so
+    with pytest.raises(HaclError, match="unknown device 'tpu'"):
+        TrainConfig(device="tpu")
     monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
     gpu, cpu = apply_preset(TrainConfig(), "gpu"), apply_preset(TrainConfig(), "cpu")
     assert (gpu.env.num_envs, gpu.policy.hidden_dims) == (TrainConfig().env.num_envs, TrainConfig().policy.hidden_dims)

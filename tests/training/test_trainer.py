@@ -191,7 +191,7 @@ def test_bad_training_config_is_one_clear_error():
             TrainConfig(student=StudentConfig(dagger_interval=interval, dagger_start=start))
     if not torch.cuda.is_available():
         with pytest.raises(HaclError, match="device 'cuda' is not available"):
-            TrainConfig(device="cuda")
+            Trainer(dataclasses.replace(SMALL, device="cuda"))  # where training starts; the config itself reads
     with pytest.raises(HaclError, match="device 'tpu'"):
         TrainConfig(device="tpu")
     assert Path(SMALL.run_dir).name == "go1_hacl_seed0"

@@ -194,8 +194,8 @@ class TrainConfig:
                 "student.dagger-interval must be 0 (off) or >= 2 (1 would leave PPO no iteration) and "
                 f"student.dagger-start >= 0, got {self.student.dagger_interval} and {self.student.dagger_start}"
             )
-        if self.device != "cpu" and not (self.device.startswith("cuda") and torch.cuda.is_available()):
-            raise HaclError(f"device '{self.device}' is not available here (torch sees no CUDA GPU); use --device cpu")
+        if self.device != "cpu" and not self.device.startswith("cuda"):
+            raise HaclError(f"unknown device '{self.device}' (known: cpu, cuda, cuda:N)")
         batch = self.env.num_envs * self.ppo.num_steps_per_env
         if batch < self.ppo.num_mini_batches:
             raise HaclError(f"{batch} transitions per iteration cannot fill {self.ppo.num_mini_batches} minibatches")
@@ -203,6 +203,12 @@ class TrainConfig:
         steps = getattr(self.curriculum, "steps_per_iteration", rollout)  # RMA counts iterations in env steps
         if steps != rollout:
             raise HaclError(f"curriculum.steps-per-iteration ({steps}) must equal ppo.num-steps-per-env ({rollout})")
+
+    def check_device(self) -> None:
+        """One line if this machine cannot train on ``device`` (checked where training starts, not where a config
+        is read: a run trained on a GPU evaluates on a laptop)."""
+        if self.device != "cpu" and not torch.cuda.is_available():
+            raise HaclError(f"device '{self.device}' is not available here (torch sees no CUDA GPU); use --device cpu")
 
     def resolved(self) -> TrainConfig:
         """This config with every field it leaves to the robot (None: the reward clip, the progress term's scale,

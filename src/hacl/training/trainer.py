@@ -131,6 +131,7 @@ class Trainer:
     """Builds env, curriculum and PPO from a TrainConfig; ``train()`` runs it; checkpoints resume it."""
 
     def __init__(self, config: TrainConfig) -> None:
+        config.check_device()
         config = config.resolved()
         check_memory(config)
         if config.logger == "wandb" and importlib.util.find_spec("wandb") is None:
