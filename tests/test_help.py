@@ -50,7 +50,7 @@ def _help_text(args: list[str], monkeypatch) -> str:
 
 def test_choices_are_listed_for_the_scale_the_engine_and_the_backend(monkeypatch):
     text = _help_text(["experiment", "--help"], monkeypatch)
-    for listed in ("--scale {smoke,hour,paper}", "--engine {local,ray}", "--env.backend {cpu,warp}"):
+    for listed in ("--scale {smoke,hour,paper,gpu}", "--engine {local,ray}", "--env.backend {cpu,warp}"):
         assert listed in text, listed
     assert set(typing.get_args(definitions.ScaleName)) == set(definitions.SCALES)
     assert "--env.backend {cpu,warp}" in _help_text(["train", "--help-config"], monkeypatch)

@@ -55,7 +55,7 @@ SWEEP = EvalConfig()
 """The hour scale's evaluation: forward commands 1-7 m/s, turns 1-3 rad/s, 8 episodes each (with the drift
 at 4 m/s that every evaluation reports)."""
 
-ScaleName = Literal["smoke", "hour", "paper"]
+ScaleName = Literal["smoke", "hour", "paper", "gpu"]
 """The names of :data:`SCALES`."""
 SCALES: dict[ScaleName, Scale] = {
     "smoke": Scale(
@@ -84,6 +84,15 @@ SCALES: dict[ScaleName, Scale] = {
         seeds=(0, 1, 2, 3, 4),
         evaluate=EvalConfig(episodes=10),
         description="the paper's 4096 envs, 512-256-128, 1500 iterations, n = 5 seeds (a GPU box or a cluster)",
+    ),
+    "gpu": Scale(
+        preset="gpu",
+        iterations=1500,
+        seeds=(0, 1, 2, 3, 4),
+        evaluate=SWEEP,
+        evaluated_at=(300, 600, 900),
+        description="the fast recipe at the paper's 4096 envs and 512-256-128 (`hacl train --preset gpu`), 1500 "
+        "iterations, n = 5 seeds (a GPU box: --device cuda --env.backend warp)",
     ),
 }
 

@@ -50,7 +50,7 @@ class ExperimentConfig:
 
     scale: definitions.ScaleName = "smoke"
     """smoke (seconds a run, tests), hour (900 iterations of the cpu preset: about an hour a run on 2 cores),
-    paper (the paper's size: a GPU box or a cluster)."""
+    paper (the paper's setup at its size: a GPU box or a cluster), gpu (the fast recipe at the paper's size)."""
     out: Path = Path("results")
     runs: Path | None = None
     """Where the run folders (checkpoints) go, one pool per scale (``<runs>/<scale>/<name>``); None: ``<out>/runs``.
