@@ -298,11 +298,10 @@ def train(args: list[str]) -> None:
         config = None
     else:
         preset = flags.preset or default_preset()
-        parsed = _parse(
+        config = _parse(
             TrainConfig, _curriculum_last(rest, flags.curriculum), apply_preset(TrainConfig(), preset), "hacl train"
         )
-        config = parsed.resolved()
-        print(config.summary(), flush=True)
+        print(config.summary(), flush=True)  # the trainer resolves the robot's values once, before any folder
     bars: list[tqdm] = []
     teacher_r_lin = float("nan")  # the last PPO iteration's (a student-driven one logs under dagger/)
 

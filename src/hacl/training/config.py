@@ -282,6 +282,5 @@ def default_preset() -> PresetName:
 
 def apply_preset(config: TrainConfig, preset: str) -> TrainConfig:
     """The config with a preset applied and named (before any command-line field, which wins)."""
-    if preset not in PRESETS:
-        raise HaclError(f"unknown preset '{preset}' (known: {', '.join(PRESETS)})")
-    return dataclasses.replace(PRESETS[preset](config), preset=preset)
+    named = dataclasses.replace(config, preset=preset)  # an unknown name is refused here, by the config's check
+    return PRESETS[preset](named)

@@ -27,11 +27,12 @@ from hacl.training.trainer import Progress, ProgressFn, Trainer
 __all__ = ["Progress", "ProgressFn", "resume_training", "run_training"]
 
 
-def _train_and_report(trainer: Trainer, config: TrainConfig, run_dir: Path, progress_fn: ProgressFn | None) -> None:
-    """Train to the end (or the budget, or a signal), then write the report; a signal ends in TrainingInterrupted."""
+def _train_and_report(trainer: Trainer, run_dir: Path, progress_fn: ProgressFn | None) -> None:
+    """Train to the end of the trainer's (resolved) config, or its budget, or a signal, then write the report; a
+    signal ends in TrainingInterrupted."""
     record_commit(run_dir, trainer.iteration)
-    trainer.train(config.iterations, run_dir, progress_fn)
-    write_report(run_dir, config, trainer.history)
+    trainer.train(trainer.config.iterations, run_dir, progress_fn)
+    write_report(run_dir, trainer.config, trainer.history)
     if trainer.stop_requested is not None:
         raise TrainingInterrupted(
             f"{trainer.stop_requested} at iteration {trainer.iteration}: checkpoint and report written; "
@@ -44,7 +45,7 @@ def run_training(config: TrainConfig, progress_fn: ProgressFn | None = None) -> 
     trainer = Trainer(config)  # bad names and values fail here, before the run folder exists
     run_dir = prepare_run_dir(trainer.config)  # resolved: the robot's values, not placeholders
     with training_lock(run_dir):
-        _train_and_report(trainer, trainer.config, run_dir, progress_fn)
+        _train_and_report(trainer, run_dir, progress_fn)
     return run_dir
 
 
@@ -81,7 +82,7 @@ def resume_training(
     trainer = Trainer(config)
     with training_lock(run_dir):
         trainer.load(last)
-        _train_and_report(trainer, trainer.config, run_dir, progress_fn)
+        _train_and_report(trainer, run_dir, progress_fn)
     return run_dir
 
 
