@@ -3,6 +3,7 @@
 import csv
 import dataclasses
 import itertools
+import json
 import os
 import shutil
 import signal
@@ -95,6 +96,9 @@ def test_runs_elsewhere_are_archived_and_an_archived_run_is_never_retrained(tmp_
         shutil.rmtree(folder)
     again = run_experiment("fig3", config)
     assert "0 run(s) trained" in (again / "table.md").read_text()
+    assert "commit(s) unknown" not in (again / "table.md").read_text()  # the archive keeps what the runs trained at
+    runs = json.loads((again / "runs.json").read_text())["runs"]
+    assert all(run["trained_at_commit"] != "unknown" for run in runs.values())
     assert (again / "table.md").read_text().split("| curriculum |")[1] == table.split("| curriculum |")[1]
 
 
