@@ -12,8 +12,8 @@ from hacl.training.trainer import Trainer
 def test_go1_learns_to_track_forward_commands():
     """The Go1's own damping (0) after the cpu preset's 400-iteration warm-up from menagerie's: these 70
     iterations run at 83-100 % of menagerie's damping and lift r_lin. Without the warm-up the undamped Go1 needs
-    200-500 iterations to track 1 m/s (docs/results.md, sessions 17-19) and this run does not rise by 0.15 in 70
-    (measured 2026-12-17)."""
+    200-500 iterations to track 1 m/s (docs/log.md, "2026-12-17: why the undamped Go1 is slow to its 1 m/s bar")
+    and this run does not rise by 0.15 in 70 (measured 2026-12-17)."""
     env = EnvConfig(num_envs=1024)
     policy = PolicyConfig(hidden_dims=(256, 128, 64))
     config = TrainConfig(env=env, policy=policy, damping_warmup_iterations=400, seed=0)
