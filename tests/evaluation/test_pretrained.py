@@ -1,0 +1,32 @@
+"""The pretrained students committed in ``policies/``: each folder's three files are one policy, and it loads."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import onnxruntime
+import pytest
+import torch
+
+from hacl.training.policies import load_policies
+
+POLICY_FOLDERS = sorted(p for p in (Path(__file__).parents[2] / "policies").iterdir() if p.is_dir())
+
+
+def test_the_expected_students_are_committed():
+    assert {"go1_hacl", "go1_grid_adaptive"} <= {folder.name for folder in POLICY_FOLDERS}
+
+
+@pytest.mark.parametrize("folder", POLICY_FOLDERS, ids=lambda folder: folder.name)
+def test_a_committed_student_is_the_same_policy_in_torchscript_onnx_and_its_checkpoint(folder):
+    policies = load_policies(folder / "checkpoints" / "last.pt")  # weights_only, as every checkpoint loads
+    sidecar = json.loads((folder / "policy.json").read_text())
+    assert sidecar["robot"] == policies.config.env.robot and sidecar["iteration"] == policies.iteration
+    history = torch.randn(4, sidecar["input"]["shape"][1], generator=torch.Generator().manual_seed(0))
+    with torch.no_grad():
+        expected = policies.student(history).numpy()
+        scripted = torch.jit.load(str(folder / "policy.pt"))(history).numpy()
+    onnx = onnxruntime.InferenceSession(str(folder / "policy.onnx"), providers=["CPUExecutionProvider"])
+    assert expected.shape == (4, len(sidecar["joint_names"]))
+    np.testing.assert_allclose(scripted, expected, atol=1e-6)
+    np.testing.assert_allclose(onnx.run(["actions"], {"history": history.numpy()})[0], expected, atol=1e-5)
