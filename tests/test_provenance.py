@@ -3,13 +3,15 @@
 from hacl import provenance
 
 
-def test_each_invocation_records_its_commit_and_versions(tmp_path):
+def test_each_invocation_records_its_commit_versions_and_machine(tmp_path):
     provenance.record_commit(tmp_path, 0)
     provenance.record_commit(tmp_path, 50)
     lines = (tmp_path / provenance.COMMITS_FILE).read_text().splitlines()
     assert [line.split("\t")[0] for line in lines] == ["0", "50"]
     assert all(line.split("\t")[2] == provenance.versions() for line in lines)
+    assert all(line.split("\t")[3] == provenance.machine() for line in lines)
     assert "mujoco=" in provenance.versions() and "torch=" in provenance.versions()
+    assert "threads" in provenance.machine() and "(" in provenance.machine()  # the CPU's vector instructions
     assert provenance.trained_at(tmp_path) == provenance.commit()  # one commit, named once
     assert provenance.version_note(tmp_path) is None  # trained with this install
 

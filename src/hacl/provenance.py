@@ -3,12 +3,16 @@ decide what is learned, and each run's record of both."""
 
 from __future__ import annotations
 
+import platform
 import subprocess
 from importlib import metadata
 from pathlib import Path
 
+import torch
+
 COMMITS_FILE = "commits.txt"
-"""In a run folder: one line per training invocation, ``<iteration it started at>\t<commit>\t<versions>``."""
+"""In a run folder: one line per training invocation,
+``<iteration it started at>\t<commit>\t<versions>\t<machine>``."""
 TRACKED = ("mujoco", "torch", "rsl-rl-lib")
 """The libraries whose version is recorded with every training invocation: the physics, the maths, the PPO."""
 
@@ -42,10 +46,21 @@ def versions() -> str:
     return " ".join(found)
 
 
+def machine() -> str:
+    """``AMD EPYC (AVX512) | 2 threads``: the CPU, the vector instructions torch's kernels dispatch to, and torch's
+    threads. Two hosts of one CPU name with other instructions (AVX2, AVX512) round differently, so a fixed-seed
+    run is bit-exact only on the same machine string and :func:`versions`."""
+    cpuinfo = Path("/proc/cpuinfo")
+    lines = cpuinfo.read_text().splitlines() if cpuinfo.exists() else []
+    cpu = next((line.split(":", 1)[1].strip() for line in lines if line.startswith("model name")), platform.machine())
+    return f"{cpu} ({torch.backends.cpu.get_cpu_capability()}) | {torch.get_num_threads()} threads"
+
+
 def record_commit(run_dir: Path, iteration: int) -> None:
-    """Append the commit and versions that train ``run_dir`` from ``iteration`` on (one line per invocation)."""
+    """Append the commit, versions and machine that train ``run_dir`` from ``iteration`` on (one line per
+    invocation)."""
     with open(Path(run_dir) / COMMITS_FILE, "a") as f:
-        f.write(f"{iteration}\t{commit()}\t{versions()}\n")
+        f.write(f"{iteration}\t{commit()}\t{versions()}\t{machine()}\n")
 
 
 def _records(run_dir: Path) -> list[tuple[str, str]]:

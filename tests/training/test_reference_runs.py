@@ -9,7 +9,6 @@ import dataclasses
 import hashlib
 import json
 import os
-import platform
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +17,7 @@ import torch
 
 from hacl.curricula.base import curriculum_config
 from hacl.envs.terrains import TerrainConfig
-from hacl.provenance import versions
+from hacl.provenance import machine, versions
 from hacl.training.config import PolicyConfig, TrainConfig, apply_preset
 from hacl.training.trainer import Trainer
 
@@ -29,11 +28,9 @@ CURRICULA = ("hacl", "rma", "terrain_progression")
 
 
 def _machine() -> str:
-    """The CPU, torch's threads and the library versions: what a bit-exact result depends on."""
-    cpuinfo = Path("/proc/cpuinfo")
-    lines = cpuinfo.read_text().splitlines() if cpuinfo.exists() else []
-    cpu = next((line.split(":", 1)[1].strip() for line in lines if line.startswith("model name")), platform.machine())
-    return f"{cpu} | {torch.get_num_threads()} threads | {versions()}"
+    """The CPU, its vector instructions, torch's threads and the library versions: what a bit-exact result
+    depends on."""
+    return f"{machine()} | {versions()}"
 
 
 def _digest(value, h) -> None:

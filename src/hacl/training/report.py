@@ -146,7 +146,7 @@ def write_report(run_dir: Path, config: Any, history: list[dict[str, float]]) ->
         "",
         f"**{summary(config, history)}**",
         "",
-        f"Trained at commit {trained_at(run_dir)} (`commits.txt`: every invocation with its library versions).",
+        f"Trained at commit {trained_at(run_dir)} (`commits.txt`: each invocation, its library versions and machine).",
         "",
         "| metric | last logged value |",
         "| --- | --- |",
