@@ -27,3 +27,7 @@ def test_older_run_folders_still_say_what_they_know(tmp_path):
     assert provenance.trained_at(tmp_path) == "unknown" and provenance.version_note(tmp_path) is None
     (tmp_path / "commit.txt").write_text("abc123\n")
     assert provenance.trained_at(tmp_path) == "abc123"
+
+
+def test_a_table_names_each_commit_once():
+    assert provenance.distinct_commits(["b2", "a1, b2", "a1"]) == ["a1", "b2"]

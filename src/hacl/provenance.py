@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import platform
 import subprocess
+from collections.abc import Iterable
 from importlib import metadata
 from pathlib import Path
 
@@ -85,6 +86,11 @@ def trained_at(run_dir: Path) -> str:
         legacy = Path(run_dir) / "commit.txt"  # run folders written before every invocation was recorded
         return legacy.read_text().strip() if legacy.exists() else "unknown"
     return ", ".join(dict.fromkeys(sha for sha, _ in records))
+
+
+def distinct_commits(trained_ats: Iterable[str]) -> list[str]:
+    """Each commit once, sorted, over several runs' :func:`trained_at` (a resumed run may name several)."""
+    return sorted({sha for named in trained_ats for sha in named.split(", ")})
 
 
 def version_note(run_dir: Path) -> str | None:

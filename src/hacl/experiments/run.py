@@ -40,7 +40,7 @@ from hacl.experiments.sweep import (
 )
 from hacl.experiments.tables import GROUP_BY, grouped, table_markdown
 from hacl.plotting import series, write_csv
-from hacl.provenance import commit
+from hacl.provenance import commit, distinct_commits
 from hacl.serialization import portable
 
 
@@ -116,7 +116,7 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     failed = [o for o in outcomes.values() if not o.ok]
     write_csv(out / "results.csv", [r.csv_row() for r in rows])
     done = [t for t in trials if is_done(t)]
-    commits = sorted({trained_at(t) for t in done})
+    commits = distinct_commits(trained_at(t) for t in done)
     table = table_markdown(name, config.scale, trials[0].train, rows, failed, len(pending), wall, commits)
     if len(done) < len(trials):
         table += pending_markdown(name, config.scale, [t for t in trials if not is_done(t)], len(trials))
