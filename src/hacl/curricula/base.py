@@ -196,7 +196,7 @@ class Curriculum(ABC):
         return None
 
     def _frontier_stats(self, p: np.ndarray) -> dict[str, float]:
-        """Frontier diagnostics beyond the shared ones, from the draw probabilities ``p`` stats() computed."""
+        """Frontier diagnostics beyond the common ones, from the draw probabilities ``p`` stats() computed."""
         return {}
 
     def _stats(self, p: np.ndarray) -> dict[str, float]:

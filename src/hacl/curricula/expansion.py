@@ -1,4 +1,4 @@
-"""Range expansion of the active command box (paper eq. 10), shared by HACL, UCB and Thompson sampling.
+"""Range expansion of the active command box (paper eq. 10), used by HACL, UCB and Thompson sampling.
 
 ``v_max <- min(v_max + (dv, dv, dw), V)`` on a success. The paper does not say what the success is
 measured on, and its Fig. 3 shows vx, vy and wz growing at different rates, which one joint rule cannot

@@ -70,7 +70,7 @@ class GridAdaptiveConfig:
 class NeighbourBumps:
     """Where Margolis' update bumps: a successful bin once per update call, and every bin whose centre lies
     within ``local_range`` of a successful bin's centre on every axis once per success; and the box that holds
-    every weighted bin. Shared by ``grid_adaptive`` and HACL's ``weight_rule="bump"``."""
+    every weighted bin. Used by ``grid_adaptive`` and HACL's ``weight_rule="bump"``."""
 
     def __init__(
         self, grid: CommandGrid, local_range: tuple[float, float, float], initial_cells: str = "overlap"

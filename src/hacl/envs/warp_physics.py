@@ -66,8 +66,8 @@ class WarpPhysics:
 
     def expand(self, name: str) -> np.ndarray:
         if name not in self._model_views:
-            shared = getattr(self.model, name).numpy()
-            per_env = np.repeat(shared[:1], self.num_envs, axis=0)
+            model_value = getattr(self.model, name).numpy()
+            per_env = np.repeat(model_value[:1], self.num_envs, axis=0)
             array = wp.array(per_env, dtype=getattr(self.model, name).dtype, device=self.device)
             setattr(self.model, name, array)
             self._model_views[name] = self._host(array)

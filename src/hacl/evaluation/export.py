@@ -133,7 +133,7 @@ def check_exports(student: torch.nn.Module, torchscript: Path, onnx: Path, input
     import onnxruntime
 
     loaded = torch.jit.load(str(torchscript))
-    session = onnxruntime.InferenceSession(str(onnx), providers=["CPUExecutionProvider"])
+    onnx_runtime = onnxruntime.InferenceSession(str(onnx), providers=["CPUExecutionProvider"])
     generator = torch.Generator().manual_seed(0)
     errors = {"torchscript": 0.0, "onnx": 0.0}
     for batch in (1, 7, 64):
@@ -141,7 +141,7 @@ def check_exports(student: torch.nn.Module, torchscript: Path, onnx: Path, input
         with torch.no_grad():
             reference = student(history).numpy()
             errors["torchscript"] = max(errors["torchscript"], float(np.abs(loaded(history).numpy() - reference).max()))
-        result = session.run(["actions"], {"history": history.numpy()})[0]
+        result = onnx_runtime.run(["actions"], {"history": history.numpy()})[0]
         errors["onnx"] = max(errors["onnx"], float(np.abs(result - reference).max()))
     if max(errors.values()) > TOLERANCE:
         raise HaclError(f"exported policy differs from the torch policy by {errors} (tolerance {TOLERANCE})")

@@ -12,7 +12,7 @@ an episode, before any failure).
   ``s(i) = 0`` from the step it failed on, so a fall costs the rest of the episode. ``p_k >= 0`` are the
   stability penalties below (the terms eq. 17 lists) with the fixed weights of :class:`StabilityWeights`:
   ``S = 1`` is an episode that stayed up, level and calm throughout, ``S = 0`` one that fell at once.
-  The paper's S is another scale (HACL ~2000); only its direction is shared.
+  The paper's S is another scale (HACL ~2000); only its direction is common.
 """
 
 from __future__ import annotations

@@ -140,7 +140,7 @@ PAPER_TABLE2 = {
     "uniform": {"label": "uniform (no curriculum)", "vx_at_7": None, "S": None},
 }
 """Paper Table II: simulated vx at a 7 m/s command and S (its S is ~1000s, ours lies in [0, 1]: only the
-direction, higher is better, is shared). fixed_schedule and uniform are controls the paper does not report."""
+direction, higher is better, is common). fixed_schedule and uniform are controls the paper does not report."""
 PAPER_TABLE3 = {
     "rnn": {"vx_at_6": 6.0, "vx_at_7": 6.62, "wz": 1.25, "CoT": 2.60, "S": 2000, "success": 0.9},
     "lstm": {"vx_at_6": 6.0, "vx_at_7": 6.58, "wz": 1.2, "CoT": 4.00, "S": 2100, "success": 0.9},

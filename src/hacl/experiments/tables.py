@@ -62,7 +62,7 @@ def table_markdown(
         "(the fastest command with success >= 0.5); lateral drift over an episode at 4 m/s; S and CoT at 7 m/s; "
         f"the command box's vx_max at iterations {' / '.join(map(str, BOX_AT))}; the iteration of the 1 m/s bar "
         "(episode-mean r_lin >= 0.8 on forward ~1 m/s commands, 5-iteration mean; – if never); training wall "
-        "time summed over resumes (it depends on what else shared the machine; evaluation not included).",
+        "time summed over resumes (it depends on what else ran on the machine; evaluation not included).",
         "",
     ]
     if name in GROUP_BY:

@@ -64,7 +64,7 @@ class Inertial:
 
 @dataclass(frozen=True)
 class JointSpec:
-    """One joint type (hip, thigh or calf), shared by the legs that have it; named by ``joint_name``."""
+    """One joint type (hip, thigh or calf), common to the legs that have it; named by ``joint_name``."""
 
     axis: Vec3
     range: tuple[float, float]
