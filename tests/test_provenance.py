@@ -29,5 +29,10 @@ def test_older_run_folders_still_say_what_they_know(tmp_path):
     assert provenance.trained_at(tmp_path) == "abc123"
 
 
-def test_a_table_names_each_commit_once():
-    assert provenance.distinct_commits(["b2", "a1, b2", "a1"]) == ["a1", "b2"]
+def test_a_table_names_each_commit_once(tmp_path):
+    resumed, single = tmp_path / "resumed", tmp_path / "single"
+    resumed.mkdir()
+    single.mkdir()
+    (resumed / provenance.COMMITS_FILE).write_text("0\tb2\tv\n10\ta1\tv\n")
+    (single / provenance.COMMITS_FILE).write_text("0\tb2\tv\n")
+    assert provenance.distinct_commits([resumed, single]) == ["a1", "b2"]

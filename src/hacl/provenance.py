@@ -79,18 +79,24 @@ def _records(run_dir: Path) -> list[tuple[str, str]]:
     return records
 
 
-def trained_at(run_dir: Path) -> str:
-    """The commit a run was trained with; several, comma-separated, if its invocations differ; else 'unknown'."""
+def trained_commits(run_dir: Path) -> list[str]:
+    """The commits a run was trained with, each once, in the order its invocations used them; ['unknown'] if
+    the folder does not say."""
     records = _records(run_dir)
     if not records:
         legacy = Path(run_dir) / "commit.txt"  # run folders written before every invocation was recorded
-        return legacy.read_text().strip() if legacy.exists() else "unknown"
-    return ", ".join(dict.fromkeys(sha for sha, _ in records))
+        return [legacy.read_text().strip() if legacy.exists() else "unknown"]
+    return list(dict.fromkeys(sha for sha, _ in records))
 
 
-def distinct_commits(trained_ats: Iterable[str]) -> list[str]:
-    """Each commit once, sorted, over several runs' :func:`trained_at` (a resumed run may name several)."""
-    return sorted({sha for named in trained_ats for sha in named.split(", ")})
+def trained_at(run_dir: Path) -> str:
+    """The commit a run was trained with; several, comma-separated, if its invocations differ; else 'unknown'."""
+    return ", ".join(trained_commits(run_dir))
+
+
+def distinct_commits(run_dirs: Iterable[Path]) -> list[str]:
+    """Each commit once, sorted, over several runs (a resumed run may name several)."""
+    return sorted({sha for run_dir in run_dirs for sha in trained_commits(run_dir)})
 
 
 def version_note(run_dir: Path) -> str | None:

@@ -36,6 +36,7 @@ from hacl.experiments.sweep import (
     evaluation_of,
     history_of,
     is_done,
+    record_dir,
     trained_at,
 )
 from hacl.experiments.tables import GROUP_BY, grouped, table_markdown
@@ -116,7 +117,7 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     failed = [o for o in outcomes.values() if not o.ok]
     write_csv(out / "results.csv", [r.csv_row() for r in rows])
     done = [t for t in trials if is_done(t)]
-    commits = distinct_commits(trained_at(t) for t in done)
+    commits = distinct_commits(record_dir(t) for t in done)
     table = table_markdown(name, config.scale, trials[0].train, rows, failed, len(pending), wall, commits)
     if len(done) < len(trials):
         table += pending_markdown(name, config.scale, [t for t in trials if not is_done(t)], len(trials))

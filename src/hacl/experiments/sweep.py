@@ -85,10 +85,15 @@ class Outcome:
     error: str = ""
 
 
+def record_dir(trial: Trial) -> Path:
+    """Where a trial's record of what trained it is read: its archive when it has one (a committed result
+    outlives its run folder), else its run folder."""
+    return trial.archive if is_archived(trial) else trial.run_dir
+
+
 def trained_at(trial: Trial) -> str:
-    """The commit (or commits, if resumed at others) a trial's run was trained with: from its archive when it has
-    one (a committed result outlives its run folder), else from the run folder."""
-    return provenance.trained_at(trial.archive if is_archived(trial) else trial.run_dir)
+    """The commit (or commits, if resumed at others) a trial's run was trained with."""
+    return provenance.trained_at(record_dir(trial))
 
 
 def is_done(trial: Trial) -> bool:
