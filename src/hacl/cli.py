@@ -127,7 +127,7 @@ def experiment(
     from hacl.experiments.run import run_experiment
 
     out = run_experiment(name, config)
-    print(f"{out}: table.md, results.csv, {name}.png, runs.json")
+    print(f"{out}: {', '.join(sorted(path.name for path in out.iterdir()))}")
 
 
 def _train_entry() -> None:

@@ -39,7 +39,7 @@ from hacl.experiments.sweep import (
     record_dir,
     trained_at,
 )
-from hacl.experiments.tables import GROUP_BY, grouped, table_markdown
+from hacl.experiments.tables import GROUP_BY, REFERENCE, grouped, headline_markdown, table_markdown
 from hacl.plotting import series, write_csv
 from hacl.provenance import commit, distinct_commits
 from hacl.serialization import portable
@@ -122,6 +122,8 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     if len(done) < len(trials):
         table += pending_markdown(name, config.scale, [t for t in trials if not is_done(t)], len(trials))
     (out / "table.md").write_text(table)
+    if name in REFERENCE:
+        (out / "headline.md").write_text(headline_markdown(name, rows, len(trials)))
     plot_experiment(name, histories, rows, out)
     runs = {
         t.name: {

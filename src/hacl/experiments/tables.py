@@ -10,7 +10,7 @@ from typing import Any
 
 from scipy import stats
 
-from hacl.evaluation.statistics import finite_mean, summarise
+from hacl.evaluation.statistics import finite_mean, finite_mean_ci, format_ci, summarise
 from hacl.experiments import definitions
 from hacl.experiments.records import BOX_AT, RunRecord
 from hacl.training.config import TrainConfig
@@ -75,6 +75,39 @@ def table_markdown(
         lines += ["", "## Failed runs (after one retry)", ""] + [f"- `{o.name}`: {o.error}" for o in failed]
     lines += ["", "Per-run numbers: `results.csv`; commit and config of every run: `runs.json`.", ""]
     return "\n".join(lines)
+
+
+def _seed_cell(values: list[float], seeds: int, digits: int = 2) -> str:
+    """Mean ± 95 % CI over seeds; the count only where some seed has no value (e.g. every episode fell)."""
+    mean, half, n = finite_mean_ci(values)
+    text = format_ci(mean, half if n > 1 else math.nan, digits)
+    return text if n in (0, seeds) else f"{text} (n={n})"
+
+
+def headline_markdown(name: str, rows: list[RunRecord], total: int) -> str:
+    """The README's results table, so that the README quotes the table's own numbers: per row its seeds, vx
+    and success at 6 and 7 m/s, the paper's vx at 7, the drift at 4 m/s and the 1 m/s bar (mean ± 95 % CI
+    over seeds), and how many of the ``total`` runs are in it."""
+    key = GROUP_BY[name]
+    paper = {"table2": definitions.PAPER_TABLE2, "table3": definitions.PAPER_TABLE3}[name]
+    lines = [
+        f"| {key} | seeds | vx at 6 m/s | success at 6 (%) | vx at 7 m/s | success at 7 (%) | paper: vx at 7 "
+        "| drift at 4 m/s (m) | 1 m/s bar (iteration) |",
+        "|" + " --- |" * 9,
+    ]
+    for group, members in grouped(rows, key).items():
+        at6, at7 = [r.tracking_at(6.0) for r in members], [r.tracking_at(7.0) for r in members]
+        seeds = len(members)
+        lines.append(
+            f"| {group} | {seeds} | {_seed_cell([t.vx_achieved for t in at6], seeds)} "
+            f"| {_seed_cell([100 * t.success for t in at6], seeds, 0)} "
+            f"| {_seed_cell([t.vx_achieved for t in at7], seeds)} "
+            f"| {_seed_cell([100 * t.success for t in at7], seeds, 0)} "
+            f"| {_paper(paper.get(group, {}).get('vx_at_7'))} | {_seed_cell([r.drift_at_4 for r in members], seeds)} "
+            f"| {_seed_cell([r.bar_iteration for r in members], seeds, 0)} |"
+        )
+    lines += ["", f"{len(rows)} of the table's {total} runs finished; mean ± 95 % CI over seeds."]
+    return "\n".join(lines) + "\n"
 
 
 def _main_table(name: str, rows: list[RunRecord]) -> list[str]:

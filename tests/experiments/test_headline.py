@@ -1,0 +1,63 @@
+"""The README's results table is the committed hour-scale table, and that table is what the committed runs give."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+from hacl.experiments import definitions
+from hacl.experiments.records import run_record
+from hacl.experiments.run import trial_record
+from hacl.experiments.sweep import history_of, is_archived
+from hacl.experiments.tables import headline_markdown
+
+ROOT = Path(__file__).parents[2]
+BLOCK = re.compile(r"<!-- (results/\S+/headline\.md) -->\n(.*?)<!-- end of \1 -->", re.DOTALL)
+
+
+def _flat(vx_at_6, vx_at_7, success_at_7):
+    rows = [(6.0, vx_at_6, 1.0), (7.0, vx_at_7, success_at_7), (4.0, 4.0, 1.0)]
+    nominal = [
+        {"vx_command": c, "wz_command": 0.0, "vx_achieved": vx, "wz_achieved": 0.0, "success": ok, "stability": 0.9,
+         "cost_of_transport": 0.7, "lateral_drift_m": 0.5}
+        for c, vx, ok in rows
+    ]  # fmt: skip
+    return {"iteration": 900, "results": {"flat": {"nominal": nominal}}}
+
+
+def _record(name, curriculum, vx_at_7, success_at_7):
+    history = [{"iteration": 1.0, "curriculum/vx_max": 1.0}]
+    return run_record(name, definitions.TrialSpec(), _flat(6.0, vx_at_7, success_at_7), history, 2000, curriculum)
+
+
+def test_headline_gives_seeds_ci_and_a_count_only_where_a_seed_has_no_value():
+    rows = [
+        _record("a0", "hacl", 6.8, 1.0),
+        _record("a1", "hacl", 7.0, 0.5),
+        _record("b0", "ucb", float("nan"), 0.0),
+        _record("b1", "ucb", 6.0, 0.25),
+    ]
+    lines = headline_markdown("table2", rows, 10).splitlines()
+    hacl = [cell.strip() for cell in lines[2].split("|")[1:-1]]
+    ucb = [cell.strip() for cell in lines[3].split("|")[1:-1]]
+    assert hacl[:2] == ["hacl", "2"] and hacl[4] == "6.90 ± 1.27" and hacl[5] == "75 ± 318" and hacl[6] == "6.70"
+    assert ucb[4] == "6.00 (n=1)" and ucb[5] == "12 ± 159" and ucb[6] == "0.20"
+    assert lines[-1].startswith("4 of the table's 10 runs finished")
+
+
+@pytest.mark.parametrize("name", ["table2", "table3"])
+def test_the_committed_headline_is_what_the_committed_runs_give(name, tmp_path):
+    path = ROOT / "results" / name / "hour" / "headline.md"
+    if not path.exists():
+        pytest.skip(f"no {name} hour-scale run is committed yet")
+    trials = definitions.trials(name, "hour", ROOT / "results", runs=tmp_path)
+    done = [t for t in trials if is_archived(t)]
+    rows = [trial_record(name, "hour", t, history_of(t)) for t in done]
+    assert path.read_text() == headline_markdown(name, rows, len(trials))
+
+
+def test_the_readme_quotes_the_committed_headlines():
+    blocks = BLOCK.findall((ROOT / "README.md").read_text())
+    assert blocks, "the README quotes no results table"
+    for relative, text in blocks:
+        assert text == (ROOT / relative).read_text(), f"README's copy of {relative} is stale"
