@@ -37,6 +37,7 @@ from hacl.experiments.sweep import (
     history_of,
     is_done,
     record_dir,
+    say,
     trained_at,
 )
 from hacl.experiments.tables import GROUP_BY, REFERENCE, grouped, headline_markdown, table_markdown
@@ -107,6 +108,8 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
         name, config.scale, config.out, config.threads_per_trial, config.device, config.backend, config.runs
     )
     pending = [t for t in trials if not is_done(t)][: config.max_runs]
+    done_before = sum(is_done(t) for t in trials)
+    say(f"{name} ({config.scale}): {len(trials)} runs, {done_before} done; this call runs {len(pending)}")
     start = time.perf_counter()
     outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}
     wall = time.perf_counter() - start

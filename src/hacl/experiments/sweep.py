@@ -15,6 +15,7 @@ import dataclasses
 import json
 import multiprocessing
 import shutil
+import time
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,9 +33,11 @@ from hacl.plotting import write_csv
 from hacl.serialization import plain, portable
 from hacl.training.config import TrainConfig
 from hacl.training.run_folder import checkpoint_path, iteration_name, load_checkpoint
-from hacl.training.runs import resume_training, run_training
+from hacl.training.runs import Progress, ProgressFn, resume_training, run_training
 
 ATTEMPTS = 2
+PROGRESS_EVERY = 50
+"""A training trial prints a line every this many iterations, so that the log of a long sweep says where it is."""
 
 
 @dataclass(frozen=True)
@@ -162,22 +165,47 @@ def run_trial(trial: Trial) -> dict[str, Any]:
     if saved.exists() and _identity(yaml.safe_load(saved.read_text())) != _identity(plain(train)):
         raise HaclError(f"{run_dir} holds a run with another config than trial {trial.name}: move it away")
     last = checkpoint_path(run_dir)
+    progress = trial_progress(trial.name)
     if last.exists():
-        if load_checkpoint(last)["iteration"] < train.iterations:
-            resume_training(run_dir)
+        trained = load_checkpoint(last)["iteration"]
+        if trained < train.iterations:
+            say(f"{trial.name}: resumes at iteration {trained} of {train.iterations}")
+            resume_training(run_dir, progress_fn=progress)
     else:  # a trial folder without a checkpoint (killed before its first save) is the sweep's own: start over
         if run_dir.exists():
             shutil.rmtree(run_dir)
-        run_training(train)
+        say(f"{trial.name}: trains {train.iterations} iterations")
+        run_training(train, progress)
     for iteration in trial.evaluated_at:
         out = run_dir / f"eval_{iteration}"
         if iteration < train.iterations and not (out / "eval.json").exists():
+            say(f"{trial.name}: evaluates iteration {iteration}")
             at = dataclasses.replace(trial.evaluate, checkpoint=iteration_name(iteration))
             evaluate_run(run_dir, at, out)
+    say(f"{trial.name}: evaluates iteration {train.iterations}")
     evaluation = evaluate_run(run_dir, trial.evaluate)
     if trial.archive is not None:
         archive_run(trial)
     return evaluation
+
+
+def say(line: str) -> None:
+    """A sweep's progress line, flushed: its log is usually a file."""
+    print(line, flush=True)
+
+
+def trial_progress(name: str) -> ProgressFn:
+    """A line every PROGRESS_EVERY iterations and at the last: the iteration, env-steps/s and the box's vx_max."""
+
+    def progress(step: Progress) -> None:
+        if step.iteration % PROGRESS_EVERY == 0 or step.iteration == step.until:
+            say(
+                f"{name}: iteration {step.iteration}/{step.until}, "
+                f"{step.metrics['perf/env_steps_per_s']:.0f} env-steps/s, "
+                f"box vx_max {step.metrics['curriculum/vx_max']:.1f} m/s, {step.elapsed_s / 60:.1f} min"
+            )
+
+    return progress
 
 
 def _identity(config: dict[str, Any]) -> dict[str, Any]:
@@ -207,14 +235,17 @@ def _attempt(trial: Trial) -> Outcome:
     """Run a trial with one retry; the error of the last attempt is kept. A signal (Ctrl-C, SIGTERM) is not a
     failure: it stops the sweep, with the trial's checkpoint written for the next invocation to resume."""
     error = ""
+    start = time.perf_counter()
     for attempt in range(1, ATTEMPTS + 1):
         try:
             run_trial(trial)
+            say(f"{trial.name}: done in {(time.perf_counter() - start) / 60:.1f} min")
             return Outcome(trial.name, True, attempt)
         except TrainingInterrupted:
             raise
         except Exception as err:  # a trial's failure must not stop the sweep: it is reported instead
             error = failure_line(err)
+            say(f"{trial.name}: attempt {attempt} of {ATTEMPTS} failed: {error}")
     return Outcome(trial.name, False, ATTEMPTS, error)
 
 
