@@ -107,8 +107,9 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     trials = definitions.trials(
         name, config.scale, config.out, config.threads_per_trial, config.device, config.backend, config.runs
     )
-    pending = [t for t in trials if not is_done(t)][: config.max_runs]
-    done_before = sum(is_done(t) for t in trials)
+    waiting = [t for t in trials if not is_done(t)]
+    pending = waiting[: config.max_runs]
+    done_before = len(trials) - len(waiting)
     say(f"{name} ({config.scale}): {len(trials)} runs, {done_before} done; this call runs {len(pending)}")
     start = time.perf_counter()
     outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}
