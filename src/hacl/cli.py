@@ -98,7 +98,7 @@ def play(
         f"achieved vx {result['vx_achieved_second_half']:.2f} m/s over its second half"
     )
     if result["video_frames"]:
-        print(f"video: {config.video} ({result['video_frames']} frames at {config.fps} fps)")
+        print(f"video: {config.video} ({result['video_frames']} frames at {result['video_fps']:g} fps, real time)")
 
 
 def export(

@@ -116,6 +116,24 @@ def test_play_runs_and_renders_a_video(runs, tmp_path):
     assert (tmp_path / "out.mp4").stat().st_size > 1000
 
 
+def test_a_gif_plays_in_real_time_at_a_rate_that_is_not_a_whole_number_of_control_steps(runs, tmp_path):
+    from PIL import Image
+
+    # 20 fps at 50 Hz control is a frame every 2.5 steps: frames come every 2 steps, so the GIF must say 25 fps
+    result = play(runs[0], PlayConfig(vx=1.0, duration_s=1.0, video=tmp_path / "out.gif", width=64, height=48, fps=20))
+    if result["video_frames"] == 0:
+        pytest.skip("no OpenGL backend on this machine: the rollout ran, the video was skipped")
+    assert result["video_fps"] == pytest.approx(25.0)
+    with Image.open(tmp_path / "out.gif") as gif:
+        played_s = sum(_frame_ms(gif, i) for i in range(gif.n_frames)) / 1000
+    assert played_s == pytest.approx(result["seconds_run"], abs=0.05)
+
+
+def _frame_ms(gif, index: int) -> float:
+    gif.seek(index)
+    return gif.info["duration"]
+
+
 def test_eval_and_export_bad_input_is_one_line(runs, tmp_path):
     foreign = tmp_path / "foreign" / "checkpoints"
     foreign.mkdir(parents=True)

@@ -56,6 +56,8 @@ class PlayConfig:
     width: int = 640
     height: int = 480
     fps: int = 25
+    """Frames per second, rounded to a whole number of control steps (at 50 Hz: 50, 25, 16.7, 12.5, ...) so that
+    the video plays in real time."""
     checkpoint: str = "last.pt"
     overwrite: bool = False
     """Replace a video that is already at ``video`` (otherwise it is refused, and kept)."""
@@ -95,10 +97,11 @@ def play(run_dir: Path, config: PlayConfig) -> dict[str, float]:
     env_config = eval_env_config(policies.config.env, 1, config.terrain, config.seed, config.duration_s)
     command = ((config.vx, config.vy, config.wz),)
     env = LocomotionEnv(env_config, make_curriculum("fixed_command", commands=command))
-    frames = _Frames(env, config) if config.video is not None else None
+    every = max(1, round(1.0 / (config.fps * env.dt)))  # a frame every `every` control steps
+    frame_rate = 1.0 / (every * env.dt)  # the rate the video is written at, so that it plays in real time
+    frames = _Frames(env, config, frame_rate) if config.video is not None else None
     viewer = _Viewer(env) if config.viewer else None
     steps = round(config.duration_s / env.dt)
-    every = max(1, round(1.0 / (config.fps * env.dt)))
     velocities, fell_at = [], None
     for step in range(steps):
         result = env.step(policies.act(env.observations, config.policy))
@@ -122,13 +125,15 @@ def play(run_dir: Path, config: PlayConfig) -> dict[str, float]:
         "vx_achieved_second_half": float(second_half[:, 0].mean()),
         "vy_achieved_second_half": float(second_half[:, 1].mean()),
         "video_frames": 0 if frames is None else frames.count,
+        "video_fps": frame_rate,
     }
 
 
 class _Frames:
-    """Renders env 0 with a camera tracking the trunk and streams frames into an MP4."""
+    """Renders env 0 with a camera tracking the trunk and streams frames into an MP4 or a GIF written at
+    ``frame_rate``: the rate frames are taken at (``--fps`` rounded to a whole number of control steps)."""
 
-    def __init__(self, env: LocomotionEnv, config: PlayConfig) -> None:
+    def __init__(self, env: LocomotionEnv, config: PlayConfig, frame_rate: float) -> None:
         self.env, self.count, self.writer, self.renderer = env, 0, None, None
         self.model = _env0_model(env)
         self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, config.width)
@@ -145,9 +150,9 @@ class _Frames:
 
         config.video.parent.mkdir(parents=True, exist_ok=True)
         if config.video.suffix.lower() == ".gif":  # frame duration in ms, looping for ever
-            self.writer = imageio.get_writer(str(config.video), mode="I", duration=1000 / config.fps, loop=0)
+            self.writer = imageio.get_writer(str(config.video), mode="I", duration=1000 / frame_rate, loop=0)
         else:
-            self.writer = imageio.get_writer(str(config.video), fps=config.fps, macro_block_size=1)
+            self.writer = imageio.get_writer(str(config.video), fps=frame_rate, macro_block_size=1)
 
     def add(self) -> None:
         if self.writer is None:
