@@ -13,8 +13,8 @@ env:
   max_tilt: 1.0
   contact_force_threshold: 1.0
   thighs_end_episodes: true
-  joint_damping: null
-  only_positive_rewards: null
+  joint_damping: 0.0
+  only_positive_rewards: false
   heading_gain: 1.0
   heading_correction_limit: 1.0
   history_length: 15
@@ -81,7 +81,7 @@ env:
     collision: -1.0
     dof_pos_limits: -10.0
     feet_air_time: 1.0
-    tracking_progress: null
+    tracking_progress: 1.0
     tracking_sigma: 0.25
     air_time_target: 0.5
     soft_dof_pos_limit: 0.9
@@ -159,7 +159,7 @@ policy:
   - 128
   - 64
   activation: elu
-  init_std: null
+  init_std: 1.0
   obs_normalization: true
   encoder_hidden_dims:
   - 64
@@ -178,8 +178,11 @@ damping_warmup_iterations: 400
 iterations: 900
 max_minutes: null
 save_interval: 50
-seed: 0
+seed: 1
 device: cpu
 update_precision: fp32
+preset: null
 log_dir: .
-run_name: go1_hacl-gru_seed0
+logger: tensorboard
+wandb_project: hacl
+run_name: go1_hacl-gru_seed1
