@@ -196,3 +196,16 @@ def test_max_runs_zero_writes_the_table_of_what_is_done_and_names_what_is_pendin
     table = (again / "table.md").read_text()
     assert "0 run(s) trained" in table and "**Pending**: 4 of 5 runs" in table
     assert len(list((tmp_path / "pool" / "smoke").iterdir())) == 1  # nothing else was trained
+
+
+def test_only_trains_the_named_runs_in_their_order_and_an_unknown_name_is_refused(tmp_path):
+    config = ExperimentConfig(scale="smoke", out=tmp_path / "results", runs=tmp_path / "pool")
+    names = [t.name for t in definitions.trials("table3", "smoke", tmp_path)]
+    with pytest.raises(HaclError, match="has no run go1_nothing_seed0"):
+        run_experiment("table3", dataclasses.replace(config, only=(names[0], "go1_nothing_seed0")))
+    assert not (tmp_path / "pool").exists()  # refused before anything trained
+    out = run_experiment("table3", dataclasses.replace(config, only=(names[-1], names[1])))
+    trained = sorted((tmp_path / "pool" / "smoke").iterdir(), key=lambda p: (p / "config.yaml").stat().st_mtime_ns)
+    assert [p.name for p in trained] == [names[-1], names[1]]
+    assert "2 run(s) trained" in (out / "table.md").read_text()
+    assert f"**Pending**: {len(names) - 2} of {len(names)} runs" in (out / "table.md").read_text()

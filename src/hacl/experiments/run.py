@@ -65,6 +65,9 @@ class ExperimentConfig:
     max_runs: int | None = None
     """Train at most this many of the pending runs in this call (in order), then write the table from what is done;
     0 writes the table alone. None: every pending run."""
+    only: tuple[str, ...] = ()
+    """Train only these runs (by name, e.g. go1_hacl-gru_seed2, in this order) if pending: to bring a row's seed
+    forward or share a table's runs between machines. The table is still written from every run done."""
     ray_address: str | None = None
     """ray: address of an existing cluster (e.g. ray://head:10001); None starts a local Ray."""
     ray_num_cpus: int | None = None
@@ -108,6 +111,8 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
         name, config.scale, config.out, config.threads_per_trial, config.device, config.backend, config.runs
     )
     waiting = [t for t in trials if not is_done(t)]
+    if config.only:
+        waiting = _named(trials, config.only, name, config.scale)
     pending = waiting[: config.max_runs]
     done_before = len(trials) - len(waiting)
     say(f"{name} ({config.scale}): {len(trials)} runs, {done_before} done; this call runs {len(pending)}")
@@ -144,6 +149,15 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
             f"{len(failed)} run(s) failed after a retry ({', '.join(o.name for o in failed)}); see {out}/table.md"
         )
     return out
+
+
+def _named(trials: list[Trial], names: tuple[str, ...], name: str, scale: str) -> list[Trial]:
+    """The not yet done trials among ``names``, in the order given; an unknown name is an error."""
+    by_name = {t.name: t for t in trials}
+    unknown = [n for n in names if n not in by_name]
+    if unknown:
+        raise HaclError(f"{name} ({scale}) has no run {', '.join(unknown)} (its runs: {', '.join(by_name)})")
+    return [by_name[n] for n in dict.fromkeys(names) if not is_done(by_name[n])]
 
 
 def pending_markdown(name: str, scale: str, pending: list[Trial], total: int) -> str:
