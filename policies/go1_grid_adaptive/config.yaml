@@ -152,11 +152,11 @@ damping_warmup_iterations: 400
 iterations: 900
 max_minutes: null
 save_interval: 50
-seed: 0
+seed: 1
 device: cpu
 update_precision: fp32
 preset: null
 log_dir: .
 logger: tensorboard
 wandb_project: hacl
-run_name: go1_grid_adaptive_seed0
+run_name: go1_grid_adaptive_seed1
