@@ -111,10 +111,10 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
         name, config.scale, config.out, config.threads_per_trial, config.device, config.backend, config.runs
     )
     waiting = [t for t in trials if not is_done(t)]
-    if config.only:
-        waiting = _named(trials, config.only, name, config.scale)
-    pending = waiting[: config.max_runs]
     done_before = len(trials) - len(waiting)
+    if config.only:
+        waiting = _named(trials, waiting, config.only, name, config.scale)
+    pending = waiting[: config.max_runs]
     say(f"{name} ({config.scale}): {len(trials)} runs, {done_before} done; this call runs {len(pending)}")
     start = time.perf_counter()
     outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}
@@ -151,13 +151,14 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     return out
 
 
-def _named(trials: list[Trial], names: tuple[str, ...], name: str, scale: str) -> list[Trial]:
-    """The not yet done trials among ``names``, in the order given; an unknown name is an error."""
-    by_name = {t.name: t for t in trials}
-    unknown = [n for n in names if n not in by_name]
+def _named(trials: list[Trial], waiting: list[Trial], names: tuple[str, ...], name: str, scale: str) -> list[Trial]:
+    """The ``waiting`` trials among ``names``, in the order given; a name no trial has is an error."""
+    known = [t.name for t in trials]
+    unknown = [n for n in names if n not in known]
     if unknown:
-        raise HaclError(f"{name} ({scale}) has no run {', '.join(unknown)} (its runs: {', '.join(by_name)})")
-    return [by_name[n] for n in dict.fromkeys(names) if not is_done(by_name[n])]
+        raise HaclError(f"{name} ({scale}) has no run {', '.join(unknown)} (its runs: {', '.join(known)})")
+    by_name = {t.name: t for t in waiting}
+    return [by_name[n] for n in dict.fromkeys(names) if n in by_name]
 
 
 def pending_markdown(name: str, scale: str, pending: list[Trial], total: int) -> str:
