@@ -8,7 +8,7 @@ from scipy import stats
 from hacl.evaluation.statistics import format_ci, summarise
 from hacl.experiments.definitions import TrialSpec
 from hacl.experiments.records import run_record
-from hacl.experiments.tables import verdict, welch
+from hacl.experiments.tables import intervals_apart, switch_rule_markdown, verdict, welch
 
 
 def _row(vx, wz, achieved, success):
@@ -74,3 +74,25 @@ def test_one_mean_ci_format():
     assert format_ci(math.nan, math.nan) == "–"
     assert summarise([1.0, 3.0, math.nan]) == "2.00 ± 12.71 (n=2)"
     assert summarise([math.nan]) == "– (n=0)"
+
+
+def _hacl_run(curriculum, seed, vx_at_7, success_at_7):
+    evaluation = {"iteration": 900, "results": {"flat": {"nominal": [_row(7.0, 0.0, vx_at_7, success_at_7)]}}}
+    history = [{"iteration": 900.0, "curriculum/vx_max": 7.0}]
+    return run_record(f"{curriculum}_{seed}", TrialSpec(), evaluation, history, 2000, curriculum)
+
+
+def test_the_default_switches_only_when_the_authors_reading_is_ahead_with_the_intervals_apart():
+    assert intervals_apart([6.0, 6.2, 6.1], [7.0, 7.2, 7.1]) is True
+    assert intervals_apart([6.0, 7.0, 6.5], [6.8, 7.2, 7.0]) is False  # ahead on the mean, intervals overlap
+    assert intervals_apart([6.0, 6.2], [7.1]) is None
+    default = [_hacl_run("hacl", s, vx, 1.0) for s, vx in enumerate((6.0, 6.2, 6.1))]
+    close = [_hacl_run("hacl (authors' code)", s, vx, 1.0) for s, vx in enumerate((7.0, 7.2, 7.1))]
+    text = "\n".join(switch_rule_markdown(default + close))
+    assert "vx at 7 m/s: `hacl (authors' code)` 6.85 to 7.35 (n = 3)" in text
+    assert text.endswith("The rule is not met, so the default stays.")  # success is level: no interval apart
+    ahead = [_hacl_run("hacl (authors' code)", s, 7.1, x) for s, x in enumerate((1.0, 0.9, 1.0))]
+    behind = [_hacl_run("hacl", s, 6.1, x) for s, x in enumerate((0.2, 0.3, 0.25))]
+    assert "\n".join(switch_rule_markdown(behind + ahead)).endswith("is ahead on both and becomes the default.")
+    assert switch_rule_markdown(default) == []
+    assert "\n".join(switch_rule_markdown(default + ahead[:1])).endswith("each row needs two seeds.")

@@ -19,6 +19,8 @@ GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum",
 """The record field each experiment's rows are made of."""
 REFERENCE = {"table2": "hacl", "table3": "gru"}
 """The row every other row is compared with: the default HACL (its GRU predictor in Table III)."""
+CHALLENGER = definitions.HACL_READINGS["bump"]
+"""Table II's row that replaces the default HACL if it is ahead by the switch rule (``intervals_apart``)."""
 
 
 def grouped(records: list[RunRecord], key: str) -> dict[Any, list[RunRecord]]:
@@ -69,6 +71,8 @@ def table_markdown(
         lines += _main_table(name, rows) + tracking_markdown(rows, GROUP_BY[name])
     if name in REFERENCE:
         lines += comparison_markdown(rows, GROUP_BY[name], REFERENCE[name])
+    if name == "table2":
+        lines += switch_rule_markdown(rows)
     if name == "terrain":
         lines += _terrain_table(rows)
     if failed:
@@ -214,6 +218,52 @@ def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list
         shows = sentences[0] if sentences[0] == sentences[1] else "; ".join(sentences)
         lines.append(f"| {group} | {counts[0]}, {counts[1]} | {cells[0]} | {cells[1]} | {shows} |")
     return lines
+
+
+def intervals_apart(default: list[float], challenger: list[float]) -> bool | None:
+    """Whether the challenger's 95 % interval over seeds lies wholly above the default's; None with fewer than
+    two finite values on a side (no interval to compare)."""
+    ours, theirs = finite_mean_ci(default), finite_mean_ci(challenger)
+    if min(ours[2], theirs[2]) < 2:
+        return None
+    return theirs[0] - theirs[1] > ours[0] + ours[1]
+
+
+def switch_rule_markdown(rows: list[RunRecord]) -> list[str]:
+    """The rule that decides the default reading of eq. 7, applied to the runs at hand: the authors'-code
+    reading replaces the default if at 7 m/s it is ahead on achieved vx and on success, the two rows' 95 %
+    intervals apart."""
+    groups = grouped(rows, "curriculum")
+    default, challenger = groups.get(REFERENCE["table2"], []), groups.get(CHALLENGER, [])
+    if not default or not challenger:
+        return []
+    lines = [
+        "",
+        f"## Which reading of eq. 7 is the default: `{CHALLENGER}` against `{REFERENCE['table2']}`",
+        "",
+        "The rule, fixed before the runs: the authors'-code reading becomes the default if at 7 m/s it is ahead on "
+        "achieved vx and on success with the two rows' 95 % intervals over seeds apart.",
+        "",
+    ]
+    decisions = []
+    for what, field in (("vx at 7 m/s", "vx_achieved"), ("success at 7 m/s", "success")):
+        ours = [getattr(r.tracking_at(7.0), field) for r in default]
+        theirs = [getattr(r.tracking_at(7.0), field) for r in challenger]
+        apart = intervals_apart(ours, theirs)
+        decisions.append(apart)
+        (m0, h0, n0), (m1, h1, n1) = finite_mean_ci(ours), finite_mean_ci(theirs)
+        judged = {None: "no interval yet (a row has fewer than two seeds)", True: "apart", False: "not apart"}[apart]
+        lines.append(
+            f"- {what}: `{CHALLENGER}` {m1 - h1:.2f} to {m1 + h1:.2f} (n = {n1}), the default {m0 - h0:.2f} to "
+            f"{m0 + h0:.2f} (n = {n0}): {judged}."
+        )
+    if None in decisions:
+        outcome = "Not decided yet: each row needs two seeds."
+    elif all(decisions):
+        outcome = f"The rule is met: `{CHALLENGER}` is ahead on both and becomes the default."
+    else:
+        outcome = "The rule is not met, so the default stays."
+    return [*lines, "", outcome]
 
 
 def _terrain_table(rows: list[RunRecord]) -> list[str]:
