@@ -229,6 +229,14 @@ def intervals_apart(default: list[float], challenger: list[float]) -> bool | Non
     return theirs[0] - theirs[1] > ours[0] + ours[1]
 
 
+def _interval(values: list[float]) -> str:
+    """``low to high (n = k)``: the 95 % interval over seeds; the mean alone with one value, – with none."""
+    mean, half, n = finite_mean_ci(values)
+    if n < 2:
+        return format_ci(mean, math.nan, 2, n)
+    return f"{mean - half:.2f} to {mean + half:.2f} (n={n})"
+
+
 def switch_rule_markdown(rows: list[RunRecord]) -> list[str]:
     """The rule that decides the default reading of eq. 7, applied to the runs at hand: the authors'-code
     reading replaces the default if at 7 m/s it is ahead on achieved vx and on success, the two rows' 95 %
@@ -251,12 +259,8 @@ def switch_rule_markdown(rows: list[RunRecord]) -> list[str]:
         theirs = [getattr(r.tracking_at(7.0), field) for r in challenger]
         apart = intervals_apart(ours, theirs)
         decisions.append(apart)
-        (m0, h0, n0), (m1, h1, n1) = finite_mean_ci(ours), finite_mean_ci(theirs)
         judged = {None: "no interval yet (a row has fewer than two seeds)", True: "apart", False: "not apart"}[apart]
-        lines.append(
-            f"- {what}: `{CHALLENGER}` {m1 - h1:.2f} to {m1 + h1:.2f} (n = {n1}), the default {m0 - h0:.2f} to "
-            f"{m0 + h0:.2f} (n = {n0}): {judged}."
-        )
+        lines.append(f"- {what}: `{CHALLENGER}` {_interval(theirs)}, the default {_interval(ours)}: {judged}.")
     if None in decisions:
         outcome = "Not decided yet: each row needs two seeds."
     elif all(decisions):
