@@ -19,6 +19,8 @@ GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum",
 """The record field each experiment's rows are made of."""
 REFERENCE = {"table2": "hacl", "table3": "gru"}
 """The row every other row is compared with: the default HACL (its GRU predictor in Table III)."""
+AT_SEVEN = (("vx at 7 m/s", "vx_achieved"), ("success at 7 m/s", "success"))
+"""What the comparisons at 7 m/s weigh: (how the table names it, the tracking field)."""
 CHALLENGER = definitions.HACL_READINGS["bump"]
 """Table II's row that replaces the default HACL if it is ahead by the switch rule (``intervals_apart``)."""
 
@@ -163,6 +165,11 @@ def tracking_markdown(rows: list[RunRecord], key: str) -> list[str]:
     return lines
 
 
+def _at_seven(members: list[RunRecord], field: str) -> list[float]:
+    """One tracking field at the 7 m/s command, a value per run."""
+    return [getattr(r.tracking_at(7.0), field) for r in members]
+
+
 def welch(a: list[float], b: list[float]) -> tuple[float, float, float]:
     """Mean of ``a`` minus mean of ``b`` and its 95 % confidence interval by Welch's t (unequal variances);
     NaN bounds with fewer than two finite values on a side, or no spread on either."""
@@ -208,10 +215,8 @@ def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list
             continue
         counts = (len(base), len(members))
         cells, sentences = [], []
-        for what, field in (("vx at 7 m/s", "vx_achieved"), ("success at 7 m/s", "success")):
-            ours = [getattr(r.tracking_at(7.0), field) for r in base]
-            theirs = [getattr(r.tracking_at(7.0), field) for r in members]
-            difference, low, high = welch(ours, theirs)
+        for what, field in AT_SEVEN:
+            difference, low, high = welch(_at_seven(base, field), _at_seven(members, field))
             interval = f" [{low:+.2f}, {high:+.2f}]" if math.isfinite(low) else ""
             cells.append(f"{difference:+.2f}{interval}" if math.isfinite(difference) else "–")
             sentences.append(verdict(low, high, counts, what))
@@ -241,7 +246,7 @@ def switch_rule_markdown(rows: list[RunRecord]) -> list[str]:
     """The rule that decides the default reading of eq. 7, applied to the runs at hand: the authors'-code
     reading replaces the default if at 7 m/s it is ahead on achieved vx and on success, the two rows' 95 %
     intervals apart."""
-    groups = grouped(rows, "curriculum")
+    groups = grouped(rows, GROUP_BY["table2"])
     default, challenger = groups.get(REFERENCE["table2"], []), groups.get(CHALLENGER, [])
     if not default or not challenger:
         return []
@@ -254,9 +259,8 @@ def switch_rule_markdown(rows: list[RunRecord]) -> list[str]:
         "",
     ]
     decisions = []
-    for what, field in (("vx at 7 m/s", "vx_achieved"), ("success at 7 m/s", "success")):
-        ours = [getattr(r.tracking_at(7.0), field) for r in default]
-        theirs = [getattr(r.tracking_at(7.0), field) for r in challenger]
+    for what, field in AT_SEVEN:
+        ours, theirs = _at_seven(default, field), _at_seven(challenger, field)
         apart = intervals_apart(ours, theirs)
         decisions.append(apart)
         judged = {None: "no interval yet (a row has fewer than two seeds)", True: "apart", False: "not apart"}[apart]
