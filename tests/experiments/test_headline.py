@@ -43,6 +43,7 @@ def test_headline_gives_seeds_ci_and_a_count_only_where_a_seed_has_no_value():
     assert hacl[:2] == ["hacl", "2"] and hacl[4] == "6.90 ± 1.27" and hacl[5] == "75 ± 318" and hacl[6] == "6.70"
     assert ucb[4] == "6.00 (n=1)" and ucb[5] == "12 ± 159" and ucb[6] == "0.20"
     assert lines[-1].startswith("4 of the table's 10 runs finished")
+    assert lines[-1].endswith("t = 12.7 at 2 seeds).")
 
 
 @pytest.mark.parametrize("name", ["table2", "table3"])

@@ -112,8 +112,18 @@ def headline_markdown(name: str, rows: list[RunRecord], total: int) -> str:
             f"| {_paper(paper.get(group, {}).get('vx_at_7'))} | {_seed_cell([r.drift_at_4 for r in members], seeds)} "
             f"| {_seed_cell([r.bar_iteration for r in members], seeds, 0)} |"
         )
-    lines += ["", f"{len(rows)} of the table's {total} runs finished; mean ± 95 % CI over seeds."]
+    lines += ["", f"{len(rows)} of the table's {total} runs finished; mean ± 95 % CI over seeds{_t_note(rows, key)}."]
     return "\n".join(lines) + "\n"
+
+
+def _t_note(rows: list[RunRecord], key: str) -> str:
+    """How wide Student's t makes an interval at the table's seed counts, so that a ± past 100 % reads as few
+    seeds rather than as a fault."""
+    counts = sorted({len(members) for members in grouped(rows, key).values()} - {1})
+    if not counts:
+        return ""
+    widths = ", ".join(f"{stats.t.ppf(0.975, n - 1):.1f} at {n} seeds" for n in counts)
+    return f" (the half-width is t standard errors of the seeds' mean: t = {widths})"
 
 
 def _main_table(name: str, rows: list[RunRecord]) -> list[str]:
