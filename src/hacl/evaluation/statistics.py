@@ -9,13 +9,18 @@ import numpy as np
 from scipy import stats
 
 
+def t_factor(n: int, confidence: float = 0.95) -> float:
+    """How many standard errors of the mean of ``n`` values the Student-t interval's half-width is."""
+    return float(stats.t.ppf(0.5 + confidence / 2, n - 1))
+
+
 def mean_ci(values: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
     """Mean and half-width of its Student-t confidence interval (0 half-width for a single value)."""
     x = np.asarray(values, dtype=np.float64)
     mean = float(x.mean())
     if len(x) < 2:
         return mean, 0.0
-    half = stats.t.ppf(0.5 + confidence / 2, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))
+    half = t_factor(len(x), confidence) * x.std(ddof=1) / np.sqrt(len(x))
     return mean, float(half)
 
 

@@ -10,7 +10,7 @@ from typing import Any
 
 from scipy import stats
 
-from hacl.evaluation.statistics import finite_mean, finite_mean_ci, format_ci, summarise
+from hacl.evaluation.statistics import finite_mean, finite_mean_ci, format_ci, summarise, t_factor
 from hacl.experiments import definitions
 from hacl.experiments.records import BOX_AT, RunRecord
 from hacl.training.config import TrainConfig
@@ -122,7 +122,7 @@ def _t_note(rows: list[RunRecord], key: str) -> str:
     counts = sorted({len(members) for members in grouped(rows, key).values()} - {1})
     if not counts:
         return ""
-    widths = ", ".join(f"{stats.t.ppf(0.975, n - 1):.1f} at {n} seeds" for n in counts)
+    widths = ", ".join(f"{t_factor(n):.1f} at {n} seeds" for n in counts)
     return f" (the half-width is t standard errors of the seeds' mean: t = {widths})"
 
 
