@@ -101,7 +101,8 @@ def headline_markdown(name: str, rows: list[RunRecord], total: int) -> str:
         "| drift at 4 m/s (m) | 1 m/s bar (iteration) |",
         "|" + " --- |" * 9,
     ]
-    for group, members in grouped(rows, key).items():
+    groups = grouped(rows, key)
+    for group, members in groups.items():
         at6, at7 = [r.tracking_at(6.0) for r in members], [r.tracking_at(7.0) for r in members]
         seeds = len(members)
         lines.append(
@@ -112,14 +113,14 @@ def headline_markdown(name: str, rows: list[RunRecord], total: int) -> str:
             f"| {_paper(paper.get(group, {}).get('vx_at_7'))} | {_seed_cell([r.drift_at_4 for r in members], seeds)} "
             f"| {_seed_cell([r.bar_iteration for r in members], seeds, 0)} |"
         )
-    lines += ["", f"{len(rows)} of the table's {total} runs finished; mean ± 95 % CI over seeds{_t_note(rows, key)}."]
+    lines += ["", f"{len(rows)} of the table's {total} runs finished; mean ± 95 % CI over seeds{_t_note(groups)}."]
     return "\n".join(lines) + "\n"
 
 
-def _t_note(rows: list[RunRecord], key: str) -> str:
+def _t_note(groups: dict[Any, list[RunRecord]]) -> str:
     """How wide Student's t makes an interval at the table's seed counts, so that a ± past 100 % reads as few
     seeds rather than as a fault."""
-    counts = sorted({len(members) for members in grouped(rows, key).values()} - {1})
+    counts = sorted({len(members) for members in groups.values()} - {1})
     if not counts:
         return ""
     widths = ", ".join(f"{t_factor(n):.1f} at {n} seeds" for n in counts)
