@@ -1,6 +1,7 @@
 """An experiment run's record: built from eval.json's contents, read by field, flattened only for the CSV."""
 
 import math
+import warnings
 
 import pytest
 from scipy import stats
@@ -66,6 +67,15 @@ def test_welch_comparison_says_ahead_behind_or_not_resolved():
     single = welch([6.8], [6.1, 6.3])
     assert single[0] == pytest.approx(0.6) and math.isnan(single[1])
     assert "needs two seeds a row" in verdict(*single[1:], (1, 2), "vx")
+
+
+def test_welch_with_one_side_without_spread_is_exact_and_quiet():
+    """Two seeds each keeping 1 of 8 up: no spread on that side, Welch's interval is the other side's alone."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        difference, low, high = welch([1.0, 0.5, 0.75], [0.125, 0.125])
+    half_width = stats.t.ppf(0.975, 2) * math.sqrt(0.0625 / 3)  # only a's variance counts; Welch's df = n_a - 1
+    assert difference == pytest.approx(0.625) and (low, high) == pytest.approx((0.625 - half_width, 0.625 + half_width))
 
 
 def test_one_mean_ci_format():

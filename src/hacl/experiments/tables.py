@@ -5,6 +5,7 @@ each row against the default HACL by Welch's t (ahead, behind, or not resolved a
 from __future__ import annotations
 
 import math
+import warnings
 from collections import defaultdict
 from typing import Any
 
@@ -191,7 +192,11 @@ def welch(a: list[float], b: list[float]) -> tuple[float, float, float]:
     difference = finite_mean(a) - finite_mean(b)
     if min(len(a), len(b)) < 2 or (len(set(a)) == 1 and len(set(b)) == 1):
         return difference, math.nan, math.nan
-    interval = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
+    with warnings.catch_warnings():
+        # A side whose seeds agree (1 of 8 up on each) has no spread; scipy warns on it though Welch's interval
+        # stays exact, and the warning would reach every table command's output.
+        warnings.filterwarnings("ignore", "Precision loss", RuntimeWarning)
+        interval = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
     return difference, float(interval.low), float(interval.high)
 
 
