@@ -107,15 +107,16 @@ def export(
     checkpoint: str = "last.pt",
     force: bool = False,
 ) -> None:
-    """Export RUN's student as TorchScript + ONNX + a JSON sidecar (joints, gains, pose, observation layout);
-    --force overwrites an earlier export in the same folder."""
+    """Export RUN's student as TorchScript + a torch.export program + ONNX + a JSON sidecar (joints, gains, pose,
+    observation layout); --force overwrites an earlier export in the same folder."""
     from hacl.evaluation.export import export_run
 
     info = export_run(run, out, checkpoint, force)
     errors = info["max_abs_error_vs_torch"]
     print(
-        f"{info['out']}: policy.pt (TorchScript), policy.onnx, policy.json; "
-        f"max |error| vs torch: TorchScript {errors['torchscript']:.1e}, ONNX {errors['onnx']:.1e}"
+        f"{info['out']}: policy.pt (TorchScript), policy.pt2 (torch.export), policy.onnx, policy.json; max |error| vs "
+        f"torch: TorchScript {errors['torchscript']:.1e}, torch.export {errors['exported_program']:.1e}, "
+        f"ONNX {errors['onnx']:.1e}"
     )
 
 

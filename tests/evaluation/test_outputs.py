@@ -89,6 +89,8 @@ def test_export_round_trip_matches_the_torch_policy(runs, tmp_path):
     np.testing.assert_allclose(session.run(None, {"history": history.numpy()})[0], expected, atol=1e-5)
     scripted = torch.jit.load(str(tmp_path / "policy.pt"))
     np.testing.assert_allclose(scripted(history).detach().numpy(), expected, atol=1e-5)
+    program = torch.export.load(tmp_path / "policy.pt2").module()
+    np.testing.assert_allclose(program(history).detach().numpy(), expected, atol=1e-5)
 
 
 def test_an_export_folder_is_a_policy_folder_eval_and_play_take_and_resume_refuses(runs, tmp_path):

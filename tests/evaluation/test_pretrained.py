@@ -1,4 +1,4 @@
-"""The pretrained students committed in ``policies/``: each folder's three files are one policy, and it loads."""
+"""The pretrained students committed in ``policies/``: each folder's exports are one policy, and it loads."""
 
 import json
 from pathlib import Path
@@ -18,7 +18,7 @@ def test_the_expected_students_are_committed():
 
 
 @pytest.mark.parametrize("folder", POLICY_FOLDERS, ids=lambda folder: folder.name)
-def test_a_committed_student_is_the_same_policy_in_torchscript_onnx_and_its_checkpoint(folder):
+def test_a_committed_student_is_the_same_policy_in_each_export_and_its_checkpoint(folder):
     policies = load_policies(folder / "checkpoints" / "last.pt")  # weights_only, as every checkpoint loads
     sidecar = json.loads((folder / "policy.json").read_text())
     assert sidecar["robot"] == policies.config.env.robot and sidecar["iteration"] == policies.iteration
@@ -26,7 +26,9 @@ def test_a_committed_student_is_the_same_policy_in_torchscript_onnx_and_its_chec
     with torch.no_grad():
         expected = policies.student(history).numpy()
         scripted = torch.jit.load(str(folder / "policy.pt"))(history).numpy()
+        program = torch.export.load(folder / "policy.pt2").module()(history).numpy()
     onnx = onnxruntime.InferenceSession(str(folder / "policy.onnx"), providers=["CPUExecutionProvider"])
     assert expected.shape == (4, len(sidecar["joint_names"]))
     np.testing.assert_allclose(scripted, expected, atol=1e-6)
+    np.testing.assert_allclose(program, expected, atol=1e-6)
     np.testing.assert_allclose(onnx.run(["actions"], {"history": history.numpy()})[0], expected, atol=1e-5)

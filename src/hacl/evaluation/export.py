@@ -1,10 +1,12 @@
-"""``hacl export RUN``: the student as TorchScript and ONNX, with the JSON sidecar a robot-side runner needs.
+"""``hacl export RUN``: the student as TorchScript, a torch.export program and ONNX, with the JSON sidecar a
+robot-side runner needs.
 
 The exported function is ``actions = policy(history)``: ``history`` is (batch, h * 45) float32, the last
 h policy observations oldest first, each laid out as ``observation.names`` with its scales applied;
 joint targets are ``default_pose + action_scale * actions`` (radians, joint order as listed), tracked by
-a PD loop with the listed gains at the listed rate. Both files are checked against the torch policy
-on random inputs before they are reported.
+a PD loop with the listed gains at the listed rate. TorchScript (``policy.pt``) is what libtorch deployments
+load; torch deprecates it for ``torch.export``, whose program (``policy.pt2``: ``torch.export.load(path).module()``)
+is written beside it. Every file is checked against the torch policy on random inputs before it is reported.
 """
 
 from __future__ import annotations
@@ -80,16 +82,16 @@ def sidecar(policies, checkpoint: Path) -> dict[str, Any]:
     }
 
 
-EXPORTED = ("policy.pt", "policy.onnx", "policy.json", f"{CHECKPOINTS}/{LAST}", "config.yaml")
+EXPORTED = ("policy.pt", "policy.pt2", "policy.onnx", "policy.json", f"{CHECKPOINTS}/{LAST}", "config.yaml")
 """An export folder is also a policy folder: ``hacl eval``, ``play`` and ``export`` take it as they take a run."""
 
 
 def export_run(
     run_dir: Path, out: Path | None = None, checkpoint: str = "last.pt", force: bool = False
 ) -> dict[str, Any]:
-    """Write policy.pt (TorchScript), policy.onnx and policy.json into ``out`` (default RUN/export), and the policy's
-    slim checkpoint and config, so that ``out`` is a folder ``hacl eval`` and ``hacl play`` take; an existing
-    export is overwritten only with ``force``."""
+    """Write policy.pt (TorchScript), policy.pt2 (torch.export), policy.onnx and policy.json into ``out`` (default
+    RUN/export), and the policy's slim checkpoint and config, so that ``out`` is a folder ``hacl eval`` and ``hacl
+    play`` take; an existing export is overwritten only with ``force``."""
     path = run_checkpoint(run_dir, checkpoint)
     policies = load_policies(path)
     out = Path(out) if out is not None else Path(run_dir) / "export"
@@ -104,6 +106,9 @@ def export_run(
         warnings.simplefilter("ignore", DeprecationWarning)
         scripted = torch.jit.script(student)
     scripted.save(str(out / "policy.pt"))
+    batch = torch.export.Dim("batch", min=1)
+    program = torch.export.export(student, (example,), dynamic_shapes={"history": {0: batch}})
+    torch.export.save(program, out / "policy.pt2")
     onnx_log = logging.getLogger("torch.onnx")
     level = onnx_log.level
     onnx_log.setLevel(logging.ERROR)  # the exporter logs every optional op library it does not find
@@ -115,11 +120,11 @@ def export_run(
             str(out / "policy.onnx"),
             input_names=["history"],
             output_names=["actions"],
-            dynamic_shapes={"history": {0: torch.export.Dim("batch", min=1)}},
+            dynamic_shapes={"history": {0: batch}},
             dynamo=True,
         )
     onnx_log.setLevel(level)
-    errors = check_exports(student, out / "policy.pt", out / "policy.onnx", example.shape[-1])
+    errors = check_exports(student, out, example.shape[-1])
     info = sidecar(policies, path) | {"max_abs_error_vs_torch": errors}
     (out / "policy.json").write_text(json.dumps(info, indent=2) + "\n")
     (out / CHECKPOINTS).mkdir(exist_ok=True)
@@ -128,19 +133,24 @@ def export_run(
     return info | {"out": str(out)}
 
 
-def check_exports(student: torch.nn.Module, torchscript: Path, onnx: Path, input_dim: int) -> dict[str, float]:
-    """Largest |exported - torch| over random inputs of several batch sizes; fails if above TOLERANCE."""
+def check_exports(student: torch.nn.Module, folder: Path, input_dim: int) -> dict[str, float]:
+    """Largest |exported - torch| of each of ``folder``'s exports over random inputs of several batch sizes; fails
+    if any is above TOLERANCE."""
     import onnxruntime
 
-    loaded = torch.jit.load(str(torchscript))
-    onnx_runtime = onnxruntime.InferenceSession(str(onnx), providers=["CPUExecutionProvider"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        torchscript = torch.jit.load(str(folder / "policy.pt"))
+    program = torch.export.load(folder / "policy.pt2").module()
+    onnx_runtime = onnxruntime.InferenceSession(str(folder / "policy.onnx"), providers=["CPUExecutionProvider"])
     generator = torch.Generator().manual_seed(0)
-    errors = {"torchscript": 0.0, "onnx": 0.0}
+    errors = {"torchscript": 0.0, "exported_program": 0.0, "onnx": 0.0}
     for batch in (1, 7, 64):
         history = torch.randn(batch, input_dim, generator=generator)
         with torch.no_grad():
             reference = student(history).numpy()
-            errors["torchscript"] = max(errors["torchscript"], float(np.abs(loaded(history).numpy() - reference).max()))
+            for name, module in (("torchscript", torchscript), ("exported_program", program)):
+                errors[name] = max(errors[name], float(np.abs(module(history).numpy() - reference).max()))
         result = onnx_runtime.run(["actions"], {"history": history.numpy()})[0]
         errors["onnx"] = max(errors["onnx"], float(np.abs(result - reference).max()))
     if max(errors.values()) > TOLERANCE:
