@@ -105,7 +105,12 @@ def test_an_export_folder_is_a_policy_folder_eval_and_play_take_and_resume_refus
     config = EvalConfig(vx=(1.0,), wz=(), episodes=1, duration_s=0.5, steady_from_s=0.2)
     assert evaluate_runs([folder], config, tmp_path / "eval")[0]["iteration"] == original.iteration
     assert play(folder, PlayConfig(vx=1.0, duration_s=0.5))["seconds_run"] > 0
-    export_run(folder, tmp_path / "re-exported")  # an export of an export is the same policy
+    again = export_run(folder, tmp_path / "re-exported")  # an export of an export is the same policy, of one origin
+    assert (
+        again["checkpoint"]
+        == f"{runs[0].name}/checkpoints/last.pt"
+        == json.loads((folder / "policy.json").read_text())["checkpoint"]
+    )
     with pytest.raises(HaclError, match="exported policy, not a run to resume"):
         resume_training(folder, iterations=10)
 

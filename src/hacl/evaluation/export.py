@@ -41,14 +41,27 @@ from hacl.training.run_folder import (
 TOLERANCE = 1e-5
 
 
-def sidecar(policies, checkpoint: Path) -> dict[str, Any]:
-    """Everything besides the weights that running the policy on a robot needs."""
+def source_checkpoint(run_dir: Path, path: Path) -> str:
+    """``<run>/checkpoints/<file>`` of the checkpoint a policy came from, with no machine's paths: for a policy
+    folder (an export), the one its own sidecar names, so that an export of an export keeps its origin."""
+    exported = Path(run_dir) / "policy.json"
+    if exported.is_file():
+        with contextlib.suppress(ValueError, AttributeError):
+            origin = json.loads(exported.read_text()).get("checkpoint")
+            if isinstance(origin, str):
+                return origin
+    return "/".join(Path(path).parts[-3:])
+
+
+def sidecar(policies, checkpoint: str) -> dict[str, Any]:
+    """Everything besides the weights that running the policy on a robot needs; ``checkpoint`` is where the
+    policy came from (:func:`source_checkpoint`)."""
     config = policies.config
     env = config.env
     robot = get_robot(env.robot)
     return {
         "robot": robot.name,
-        "checkpoint": "/".join(Path(checkpoint).parts[-3:]),  # <run>/checkpoints/<file>: no machine's paths
+        "checkpoint": checkpoint,
         "iteration": policies.iteration,
         "input": {
             "name": "history",
@@ -93,6 +106,7 @@ def export_run(
     RUN/export), and the policy's slim checkpoint and config, so that ``out`` is a folder ``hacl eval`` and ``hacl
     play`` take; an existing export is overwritten only with ``force``."""
     path = run_checkpoint(run_dir, checkpoint)
+    origin = source_checkpoint(run_dir, path)
     policies = load_policies(path)
     out = Path(out) if out is not None else Path(run_dir) / "export"
     existing = [name for name in EXPORTED if (out / name).exists()]
@@ -125,7 +139,7 @@ def export_run(
         )
     onnx_log.setLevel(level)
     errors = check_exports(student, out, example.shape[-1])
-    info = sidecar(policies, path) | {"max_abs_error_vs_torch": errors}
+    info = sidecar(policies, origin) | {"max_abs_error_vs_torch": errors}
     (out / "policy.json").write_text(json.dumps(info, indent=2) + "\n")
     (out / CHECKPOINTS).mkdir(exist_ok=True)
     save_checkpoint(policy_checkpoint(load_checkpoint(path)), checkpoint_path(out))
