@@ -9,7 +9,7 @@ from scipy import stats
 from hacl.evaluation.statistics import format_ci, summarise
 from hacl.experiments.definitions import TrialSpec
 from hacl.experiments.records import run_record
-from hacl.experiments.tables import intervals_apart, switch_rule_markdown, verdict, welch
+from hacl.experiments.tables import comparison_markdown, intervals_apart, switch_rule_markdown, verdict, welch
 
 
 def _row(vx, wz, achieved, success):
@@ -63,10 +63,10 @@ def test_welch_comparison_says_ahead_behind_or_not_resolved():
     assert ahead[0] == pytest.approx(0.8) and ahead[1] == pytest.approx(0.8 - stats.t.ppf(0.975, 4) * se)
     assert verdict(*ahead[1:], (3, 3), "vx") == "the default HACL is ahead in vx"
     assert verdict(*welch([6.0, 6.2, 6.1], [6.8, 7.0, 6.9])[1:], (3, 3), "vx") == "the default HACL is behind in vx"
-    assert verdict(*welch([6.0, 7.0], [6.4, 6.6])[1:], (2, 2), "vx").startswith("not resolved at this n (n = 2")
+    assert verdict(*welch([6.0, 7.0], [6.4, 6.6])[1:], (2, 2), "vx").startswith("vx not resolved at this n (n = 2")
     single = welch([6.8], [6.1, 6.3])
     assert single[0] == pytest.approx(0.6) and math.isnan(single[1])
-    assert "needs two seeds a row" in verdict(*single[1:], (1, 2), "vx")
+    assert verdict(*single[1:], (1, 2), "vx").endswith("(n = 1 and 2; Welch's t needs two seeds a side)")
 
 
 def test_welch_with_one_side_without_spread_is_exact_and_quiet():
@@ -107,3 +107,18 @@ def test_the_default_switches_only_when_the_authors_reading_is_ahead_with_the_in
     assert switch_rule_markdown(default) == []
     one_seed = "\n".join(switch_rule_markdown(default + ahead[:1]))
     assert "`hacl (authors' code)` 7.10 (n=1), the default" in one_seed and one_seed.endswith("needs two seeds.")
+
+
+def test_comparison_counts_the_seeds_with_a_value_of_each_measure():
+    """A seed whose every episode fell has a success but no vx: the vx sentence counts one seed, not two."""
+    default = [_hacl_run("hacl", s, vx, 1.0) for s, vx in enumerate((6.5, 6.8, 6.6))]
+    fallen = [_hacl_run("rma", 0, 4.0, 0.5), _hacl_run("rma", 1, math.nan, 0.0)]
+    text = "\n".join(comparison_markdown(default + fallen, "curriculum", "hacl"))
+    row = next(line for line in text.splitlines() if line.startswith("| rma |"))
+    assert "| 3, 2 |" in row and "+2.63 |" in row  # the vx difference from the one seed with a value
+    assert "vx at 7 m/s not resolved at this n (n = 3 and 1; Welch's t needs two seeds a side)" in row
+    assert "success at 7 m/s not resolved at this n (n = 3 and 2: the interval holds 0)" in row
+    one_seed = "\n".join(comparison_markdown(default + fallen[:1], "curriculum", "hacl"))
+    assert (
+        "| vx and success at 7 m/s not resolved at this n (n = 3 and 1; Welch's t needs two seeds a side) |" in one_seed
+    )

@@ -201,14 +201,24 @@ def welch(a: list[float], b: list[float]) -> tuple[float, float, float]:
 
 
 def verdict(low: float, high: float, counts: tuple[int, int], what: str) -> str:
-    """One sentence on a difference's 95 % interval: ahead, behind, or not resolved at this n."""
+    """One sentence on a difference's 95 % interval: ahead, behind, or not resolved at this n, where ``counts``
+    are the seeds on each side with a value of ``what`` (a seed whose every episode fell has no vx)."""
     if not (math.isfinite(low) and math.isfinite(high)):
-        return f"not resolved at this n (n = {counts[0]} and {counts[1]}; Welch's t needs two seeds a row)"
+        return f"{what} not resolved at this n (n = {counts[0]} and {counts[1]}; Welch's t needs two seeds a side)"
     if low > 0:
         return f"the default HACL is ahead in {what}"
     if high < 0:
         return f"the default HACL is behind in {what}"
-    return f"not resolved at this n (n = {counts[0]} and {counts[1]}: the interval holds 0)"
+    return f"{what} not resolved at this n (n = {counts[0]} and {counts[1]}: the interval holds 0)"
+
+
+def _joined(sentences: list[str]) -> str:
+    """The comparison's sentences, one per measure at 7 m/s; two alike but for the measure's name read as one."""
+    measures = [what.removesuffix(" at 7 m/s") for what, _ in AT_SEVEN]
+    rests = [s.removeprefix(what) for s, (what, _) in zip(sentences, AT_SEVEN, strict=True)]
+    if rests[0] == rests[1] and rests[0].startswith(" not resolved"):
+        return " and ".join(measures) + " at 7 m/s" + rests[0]
+    return "; ".join(sentences)
 
 
 def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list[str]:
@@ -229,15 +239,15 @@ def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list
     for group, members in groups.items():
         if group == reference:
             continue
-        counts = (len(base), len(members))
         cells, sentences = [], []
         for what, field in AT_SEVEN:
-            difference, low, high = welch(_at_seven(base, field), _at_seven(members, field))
+            ours, theirs = _at_seven(base, field), _at_seven(members, field)
+            difference, low, high = welch(ours, theirs)
             interval = f" [{low:+.2f}, {high:+.2f}]" if math.isfinite(low) else ""
             cells.append(f"{difference:+.2f}{interval}" if math.isfinite(difference) else "–")
+            counts = (sum(map(math.isfinite, ours)), sum(map(math.isfinite, theirs)))
             sentences.append(verdict(low, high, counts, what))
-        shows = sentences[0] if sentences[0] == sentences[1] else "; ".join(sentences)
-        lines.append(f"| {group} | {counts[0]}, {counts[1]} | {cells[0]} | {cells[1]} | {shows} |")
+        lines.append(f"| {group} | {len(base)}, {len(members)} | {cells[0]} | {cells[1]} | {_joined(sentences)} |")
     return lines
 
 
