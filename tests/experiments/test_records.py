@@ -67,6 +67,11 @@ def test_welch_comparison_says_ahead_behind_or_not_resolved():
     single = welch([6.8], [6.1, 6.3])
     assert single[0] == pytest.approx(0.6) and math.isnan(single[1])
     assert verdict(*single[1:], (1, 2), "vx").endswith("(n = 1 and 2; Welch's t needs two seeds a side)")
+    level = welch([1.0, 1.0], [0.5, 0.5])
+    assert level[0] == pytest.approx(0.5) and math.isnan(level[1])
+    assert verdict(*level[1:], (2, 2), "success").endswith(
+        "(n = 2 and 2; each side's seeds agree: Welch's t has no spread)"
+    )
 
 
 def test_welch_with_one_side_without_spread_is_exact_and_quiet():

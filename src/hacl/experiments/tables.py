@@ -204,7 +204,12 @@ def verdict(low: float, high: float, counts: tuple[int, int], what: str) -> str:
     """One sentence on a difference's 95 % interval: ahead, behind, or not resolved at this n, where ``counts``
     are the seeds on each side with a value of ``what`` (a seed whose every episode fell has no vx)."""
     if not (math.isfinite(low) and math.isfinite(high)):
-        return f"{what} not resolved at this n (n = {counts[0]} and {counts[1]}; Welch's t needs two seeds a side)"
+        why = (
+            "Welch's t needs two seeds a side"
+            if min(counts) < 2
+            else "each side's seeds agree: Welch's t has no spread"
+        )
+        return f"{what} not resolved at this n (n = {counts[0]} and {counts[1]}; {why})"
     if low > 0:
         return f"the default HACL is ahead in {what}"
     if high < 0:
