@@ -61,16 +61,24 @@ def test_welch_comparison_says_ahead_behind_or_not_resolved():
     ahead = welch([6.8, 7.0, 6.9], [6.0, 6.2, 6.1])
     se = math.sqrt(2 * 0.01 / 3)  # both samples: variance 0.01, n 3; Welch's df = 4
     assert ahead[0] == pytest.approx(0.8) and ahead[1] == pytest.approx(0.8 - stats.t.ppf(0.975, 4) * se)
-    assert verdict(*ahead[1:], (3, 3), "vx") == "the default HACL is ahead in vx"
-    assert verdict(*welch([6.0, 6.2, 6.1], [6.8, 7.0, 6.9])[1:], (3, 3), "vx") == "the default HACL is behind in vx"
-    assert verdict(*welch([6.0, 7.0], [6.4, 6.6])[1:], (2, 2), "vx").startswith("vx not resolved at this n (n = 2")
+    assert verdict(*ahead[1:], (3, 3)).sentence("vx") == "the default HACL is ahead in vx"
+    assert verdict(*welch([6.0, 6.2, 6.1], [6.8, 7.0, 6.9])[1:], (3, 3)).sentence("vx") == (
+        "the default HACL is behind in vx"
+    )
+    assert (
+        verdict(*welch([6.0, 7.0], [6.4, 6.6])[1:], (2, 2))
+        .sentence("vx")
+        .startswith("vx not resolved at this n (n = 2")
+    )
     single = welch([6.8], [6.1, 6.3])
     assert single[0] == pytest.approx(0.6) and math.isnan(single[1])
-    assert verdict(*single[1:], (1, 2), "vx").endswith("(n = 1 and 2; Welch's t needs two seeds a side)")
+    assert verdict(*single[1:], (1, 2)).sentence("vx").endswith("(n = 1 and 2; Welch's t needs two seeds a side)")
     level = welch([1.0, 1.0], [0.5, 0.5])
     assert level[0] == pytest.approx(0.5) and math.isnan(level[1])
-    assert verdict(*level[1:], (2, 2), "success").endswith(
-        "(n = 2 and 2; each side's seeds agree: Welch's t has no spread)"
+    assert (
+        verdict(*level[1:], (2, 2))
+        .sentence("success")
+        .endswith("(n = 2 and 2; each side's seeds agree: Welch's t has no spread)")
     )
 
 
@@ -127,3 +135,6 @@ def test_comparison_counts_the_seeds_with_a_value_of_each_measure():
     assert (
         "| vx and success at 7 m/s not resolved at this n (n = 3 and 1; Welch's t needs two seeds a side) |" in one_seed
     )
+    slow = [_hacl_run("uniform", s, vx, x) for s, (vx, x) in enumerate(((3.0, 0.2), (3.2, 0.3), (3.1, 0.25)))]
+    both = "\n".join(comparison_markdown(default + slow, "curriculum", "hacl"))
+    assert "| the default HACL is ahead in vx and success at 7 m/s |" in both

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections import defaultdict
+from dataclasses import dataclass
 from typing import Any
 
 from scipy import stats
@@ -200,30 +201,42 @@ def welch(a: list[float], b: list[float]) -> tuple[float, float, float]:
     return difference, float(interval.low), float(interval.high)
 
 
-def verdict(low: float, high: float, counts: tuple[int, int], what: str) -> str:
-    """One sentence on a difference's 95 % interval: ahead, behind, or not resolved at this n, where ``counts``
-    are the seeds on each side with a value of ``what`` (a seed whose every episode fell has no vx)."""
+@dataclass(frozen=True)
+class Verdict:
+    """What a difference's 95 % interval shows: ``"ahead"``, ``"behind"`` or ``"not resolved"``, and for the
+    last why (the seeds on each side with a value, and what is missing). Kept apart from the measure it is
+    about, so that two measures with one verdict read as one sentence."""
+
+    outcome: str
+    why: str = ""
+
+    def sentence(self, what: str) -> str:
+        if self.outcome == "not resolved":
+            return f"{what} not resolved at this n ({self.why})"
+        return f"the default HACL is {self.outcome} in {what}"
+
+
+def verdict(low: float, high: float, counts: tuple[int, int]) -> Verdict:
+    """The verdict on a difference's 95 % interval, where ``counts`` are the seeds on each side with a value
+    of the measure (a seed whose every episode fell has no vx)."""
+    seeds = f"n = {counts[0]} and {counts[1]}"
     if not (math.isfinite(low) and math.isfinite(high)):
-        why = (
-            "Welch's t needs two seeds a side"
-            if min(counts) < 2
-            else "each side's seeds agree: Welch's t has no spread"
-        )
-        return f"{what} not resolved at this n (n = {counts[0]} and {counts[1]}; {why})"
+        if min(counts) < 2:
+            return Verdict("not resolved", f"{seeds}; Welch's t needs two seeds a side")
+        return Verdict("not resolved", f"{seeds}; each side's seeds agree: Welch's t has no spread")
     if low > 0:
-        return f"the default HACL is ahead in {what}"
+        return Verdict("ahead")
     if high < 0:
-        return f"the default HACL is behind in {what}"
-    return f"{what} not resolved at this n (n = {counts[0]} and {counts[1]}: the interval holds 0)"
+        return Verdict("behind")
+    return Verdict("not resolved", f"{seeds}: the interval holds 0")
 
 
-def _joined(sentences: list[str]) -> str:
-    """The comparison's sentences, one per measure at 7 m/s; two alike but for the measure's name read as one."""
-    measures = [what.removesuffix(" at 7 m/s") for what, _ in AT_SEVEN]
-    rests = [s.removeprefix(what) for s, (what, _) in zip(sentences, AT_SEVEN, strict=True)]
-    if rests[0] == rests[1] and rests[0].startswith(" not resolved"):
-        return " and ".join(measures) + " at 7 m/s" + rests[0]
-    return "; ".join(sentences)
+def _sentences(verdicts: list[Verdict]) -> str:
+    """One sentence per measure at 7 m/s; measures with one verdict share a sentence ("vx and success ...")."""
+    if len(set(verdicts)) == 1:
+        measures = " and ".join(what.removesuffix(" at 7 m/s") for what, _ in AT_SEVEN)
+        return verdicts[0].sentence(f"{measures} at 7 m/s")
+    return "; ".join(v.sentence(what) for v, (what, _) in zip(verdicts, AT_SEVEN, strict=True))
 
 
 def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list[str]:
@@ -244,15 +257,15 @@ def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list
     for group, members in groups.items():
         if group == reference:
             continue
-        cells, sentences = [], []
-        for what, field in AT_SEVEN:
+        cells, verdicts = [], []
+        for _, field in AT_SEVEN:
             ours, theirs = _at_seven(base, field), _at_seven(members, field)
             difference, low, high = welch(ours, theirs)
             interval = f" [{low:+.2f}, {high:+.2f}]" if math.isfinite(low) else ""
             cells.append(f"{difference:+.2f}{interval}" if math.isfinite(difference) else "–")
             counts = (sum(map(math.isfinite, ours)), sum(map(math.isfinite, theirs)))
-            sentences.append(verdict(low, high, counts, what))
-        lines.append(f"| {group} | {len(base)}, {len(members)} | {cells[0]} | {cells[1]} | {_joined(sentences)} |")
+            verdicts.append(verdict(low, high, counts))
+        lines.append(f"| {group} | {len(base)}, {len(members)} | {cells[0]} | {cells[1]} | {_sentences(verdicts)} |")
     return lines
 
 
