@@ -6,6 +6,7 @@ import sys
 
 import pytest
 import torch
+import yaml
 
 from hacl.cli import main
 
@@ -34,6 +35,8 @@ def test_testbed_writes_table_plot_report_and_states(tmp_path):
         assert (out / name).stat().st_size > 0
     table = (out / "table.md").read_text()
     assert "SURROGATE" in table and "`hacl:predictor=lstm` | 2 |" in table
+    stored = yaml.safe_load((out / "config.yaml").read_text())
+    assert stored["variants"]["hacl:predictor=lstm"]["predictor"] == "lstm"  # stored resolved, with every option
     series = json.loads((out / "series.json").read_text())
     assert len(series["uniform"]) == 2 and len(series["uniform"][0]["mastered"]) == 6
     state = torch.load(out / "checkpoints" / "hacl-predictor_lstm.pt", weights_only=True)

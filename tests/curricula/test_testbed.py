@@ -4,7 +4,10 @@ import numpy as np
 import pytest
 
 from hacl.curricula import CommandGrid, GridConfig, make_curriculum
+from hacl.curricula.hacl import HACLConfig
 from hacl.curricula.testbed import SurrogateLearner
+from hacl.errors import HaclError
+from hacl.experiments.surrogate import SurrogateComparisonConfig
 
 from .conftest import ALL_SAMPLERS
 
@@ -17,6 +20,15 @@ def _run(name, iterations=60, num_envs=512, seed=0, **options):
         bins, _ = curriculum.sample(num_envs)
         curriculum.update(bins, *learner.run_episodes(bins))
     return curriculum, learner
+
+
+def test_the_comparison_resolves_each_sampler_once_into_its_typed_config():
+    """Options written on the command line are typed when the config is built, before anything runs or is written."""
+    config = SurrogateComparisonConfig(samplers=("hacl:predictor=lstm,kappa=0.1", "ucb"))
+    assert config.variants["hacl:predictor=lstm,kappa=0.1"] == HACLConfig(predictor="lstm", kappa=0.1)
+    assert type(config.variants["ucb"]).sampler_name == "ucb"
+    with pytest.raises(HaclError, match="kappa must be a float"):
+        SurrogateComparisonConfig(samplers=("hacl:kappa=fast",))
 
 
 @pytest.mark.parametrize("name", ["grid_adaptive", "hacl"])

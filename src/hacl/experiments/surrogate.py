@@ -20,8 +20,8 @@ import numpy as np
 import torch
 import yaml
 
-from hacl.curricula import CommandGrid, GridConfig, make_curriculum
-from hacl.curricula.base import parse_sampler
+from hacl.curricula import CommandGrid, GridConfig
+from hacl.curricula.base import curriculum_config, curriculum_from_config, parse_sampler
 from hacl.curricula.testbed import SurrogateConfig, SurrogateLearner
 from hacl.errors import HaclError
 from hacl.evaluation.statistics import format_ci, mean_ci
@@ -63,18 +63,24 @@ class SurrogateComparisonConfig:
     grid: GridConfig = field(default_factory=GridConfig)
     learner: SurrogateConfig = field(default_factory=SurrogateConfig)
 
+    variants: dict[str, Any] = field(init=False)
+    """Each of ``samplers`` resolved once into its sampler's typed config, by the name it was written as."""
+
     def __post_init__(self) -> None:
         if self.seeds < 1 or self.num_envs < 1 or self.iterations < 1:
             raise HaclError("testbed: seeds, num_envs and iterations must be >= 1")
+        variants = {}
         for spec in self.samplers:
-            parse_sampler(spec)
+            name, options = parse_sampler(spec)
+            variants[spec] = curriculum_config(name, **options)
+        object.__setattr__(self, "variants", variants)
 
 
-def run_one(spec: str, seed: int, config: SurrogateComparisonConfig) -> tuple[dict[str, np.ndarray], float, Any]:
-    """One sampler, one seed: per-iteration series, seconds per sample+update, and the final curriculum."""
-    name, overrides = parse_sampler(spec)
+def run_one(sampler: Any, seed: int, config: SurrogateComparisonConfig) -> tuple[dict[str, np.ndarray], float, Any]:
+    """One sampler (its typed config), one seed: per-iteration series, seconds per sample+update, and the final
+    curriculum."""
     grid = CommandGrid(config.grid)
-    curriculum = make_curriculum(name, grid=grid, seed=seed, **overrides)
+    curriculum = curriculum_from_config(sampler, grid=grid, seed=seed)
     learner = SurrogateLearner(grid, config.learner, seed=seed + 10_000)
     env_ids = np.arange(config.num_envs)
     series = {key: np.zeros(config.iterations) for key in SERIES}
@@ -107,10 +113,10 @@ def run_comparison(
         raise HaclError(f"cannot write to {out}: {err.strerror}") from None
     runs: dict[str, list[dict[str, np.ndarray]]] = {}
     seconds: dict[str, list[float]] = {}
-    for spec in config.samplers:
+    for spec, sampler in config.variants.items():
         runs[spec], seconds[spec] = [], []
         for seed in range(config.seeds):
-            series, per_iteration, curriculum = run_one(spec, seed, config)
+            series, per_iteration, curriculum = run_one(sampler, seed, config)
             runs[spec].append(series)
             seconds[spec].append(per_iteration)
             if seed == 0:
