@@ -8,7 +8,7 @@ import math
 import warnings
 from collections import defaultdict
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 from scipy import stats
 
@@ -207,7 +207,7 @@ class Verdict:
     last why (the seeds on each side with a value, and what is missing). Kept apart from the measure it is
     about, so that two measures with one verdict read as one sentence."""
 
-    outcome: str
+    outcome: Literal["ahead", "behind", "not resolved"]
     why: str = ""
 
     def sentence(self, what: str) -> str:
