@@ -29,8 +29,8 @@ from hacl.curricula.predictors import PREDICTORS
 from hacl.curricula.testbed import SurrogateLearner
 from hacl.experiments.surrogate import DEFAULT_SAMPLERS
 
-BASELINES = tuple(spec for spec in DEFAULT_SAMPLERS if not spec.startswith("hacl"))
-SPECS = BASELINES + tuple(f"hacl:predictor={kind}" for kind in PREDICTORS)
+BASELINES = tuple(written for written in DEFAULT_SAMPLERS if not written.startswith("hacl"))
+SAMPLERS = BASELINES + tuple(f"hacl:predictor={kind}" for kind in PREDICTORS)
 POLICY_OBS, CRITIC_OBS, ACTIONS = 48, 65, 12
 
 
@@ -66,14 +66,14 @@ def ppo_update_seconds(num_envs: int, steps: int, hidden: tuple[int, ...], repea
     return float(np.median(times))
 
 
-def curriculum_seconds(spec: str, num_envs: int, events: int, iterations: int) -> float:
+def curriculum_seconds(written: str, num_envs: int, events: int, iterations: int) -> float:
     """Mean (amortised) wall time of one iteration's ``sample(events)`` + ``update(events)``, after a warm-up.
 
     The mean, not the median: a sampler that does heavy work every few iterations (ALP-GMM's refits)
     must pay for it here.
     """
     grid = CommandGrid()
-    name, options = parse_sampler(spec)
+    name, options = parse_sampler(written)
     curriculum = make_curriculum(name, grid=grid, seed=0, **options)
     learner = SurrogateLearner(grid, seed=0)
     for _ in range(5):  # warm-up: a realistic state (weights, fitted GMMs, trained predictor)
@@ -110,11 +110,11 @@ def main() -> None:
         f"ms / iteration, {steady} events | % of PPO update |"
     )
     print("| --- | --- | --- | --- | --- |")
-    for spec in SPECS:
-        worst = curriculum_seconds(spec, args.envs, args.envs, args.iterations)
-        typical = curriculum_seconds(spec, args.envs, steady, args.iterations)
+    for written in SAMPLERS:
+        worst = curriculum_seconds(written, args.envs, args.envs, args.iterations)
+        typical = curriculum_seconds(written, args.envs, steady, args.iterations)
         print(
-            f"| `{spec}` | {1000 * worst:.1f} | {100 * worst / ppo:.2f} % | "
+            f"| `{written}` | {1000 * worst:.1f} | {100 * worst / ppo:.2f} % | "
             f"{1000 * typical:.1f} | {100 * typical / ppo:.2f} % |",
             flush=True,
         )

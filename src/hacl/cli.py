@@ -28,8 +28,8 @@ def testbed(config: Annotated[SurrogateComparisonConfig, tyro.conf.arg(name="")]
     """Compare every curriculum on the SURROGATE test bed (a toy learner, not locomotion): table + plot."""
     print(f"surrogate test bed: {len(config.samplers)} samplers x {config.seeds} seeds -> {config.out}")
 
-    def progress(spec: str, seed: int, seconds: float) -> None:
-        print(f"  {spec:32s} seed {seed}: {1000 * seconds:7.1f} ms of curriculum per iteration", flush=True)
+    def progress(written: str, seed: int, seconds: float) -> None:
+        print(f"  {written:32s} seed {seed}: {1000 * seconds:7.1f} ms of curriculum per iteration", flush=True)
 
     result = run_comparison(config, progress_fn=progress)
     print((config.out / "table.md").read_text())

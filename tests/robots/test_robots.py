@@ -10,7 +10,7 @@ from hacl.envs.randomization import COLUMN
 from hacl.errors import HaclError
 from hacl.robots import JOINTS_PER_LEG, LEGS, NUM_JOINTS, ROBOTS, get_robot
 from hacl.robots.build import robot_spec
-from hacl.robots.spec import Inertial
+from hacl.robots.facts import Inertial
 
 NAMES = sorted(ROBOTS)
 

@@ -321,20 +321,20 @@ def curriculum_from_config(config: Any, grid: GridConfig | CommandGrid | None = 
     return make_curriculum(sampler_name(config), grid=grid, seed=seed, config=config)
 
 
-def parse_sampler(spec: str) -> tuple[str, dict[str, Any]]:
+def parse_sampler(written: str) -> tuple[str, dict[str, Any]]:
     """A sampler variant written on a command line for the test bed and benchmarks, e.g.
     ``"hacl:predictor=lstm,kappa=0.1"`` -> ``("hacl", {"predictor": "lstm", "kappa": 0.1})``; values are
     YAML scalars, checked by the sampler's config when it is built."""
-    name, _, options = spec.partition(":")
+    name, _, options = written.partition(":")
     if name not in CURRICULA:
         raise HaclError(f"unknown curriculum '{name}' (known: {', '.join(sorted(CURRICULA))})")
     overrides = {}
     for item in filter(None, options.split(",")):
         key, sep, value = item.partition("=")
         if not sep:
-            raise HaclError(f"sampler option '{item}' in '{spec}' needs the form key=value")
+            raise HaclError(f"sampler option '{item}' in '{written}' needs the form key=value")
         try:
             overrides[key.strip()] = yaml.safe_load(value)
         except yaml.YAMLError:
-            raise HaclError(f"sampler option '{item}' in '{spec}': '{value}' is not a plain value") from None
+            raise HaclError(f"sampler option '{item}' in '{written}': '{value}' is not a plain value") from None
     return name, overrides

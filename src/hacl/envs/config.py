@@ -12,7 +12,7 @@ from hacl.envs.randomization import RandomizationConfig
 from hacl.envs.rewards import RewardScales
 from hacl.envs.terrains import TerrainConfig
 from hacl.errors import HaclError
-from hacl.robots.spec import RobotSpec
+from hacl.robots.facts import RobotSpec
 
 MODEL_DAMPING = "model"
 """``EnvConfig.joint_damping``'s value for the robot model's own joint damping."""
@@ -161,7 +161,7 @@ def _is_nonnegative_number(value: object) -> bool:
 
 
 def with_robot_defaults(config: EnvConfig, robot: RobotSpec) -> EnvConfig:
-    """The config with the fields it leaves to the robot (None) taken from the robot's spec: the reward clip,
+    """The config with the fields it leaves to the robot (None) taken from the robot's facts: the reward clip,
     the progress term's scale and the joint damping, so that one preset serves every robot."""
     clip = robot.only_positive_rewards if config.only_positive_rewards is None else config.only_positive_rewards
     progress = config.rewards.tracking_progress

@@ -17,28 +17,28 @@ def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str,
     """The env's model: robot, terrains and solver options."""
     robot = get_robot(config.robot)
     config = with_robot_defaults(config, robot)
-    spec = _robot_spec(config, robot)
-    spec.modelname = f"hacl_{robot.name}"
-    terrains = add_terrains(spec, config.terrain)
+    model_spec = _robot_spec(config, robot)
+    model_spec.modelname = f"hacl_{robot.name}"
+    terrains = add_terrains(model_spec, config.terrain)
     solver = config.solver
-    spec.option.timestep = config.sim_dt
-    spec.option.cone = {
+    model_spec.option.timestep = config.sim_dt
+    model_spec.option.cone = {
         "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL,
         "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC,
     }[solver.cone]
-    spec.option.integrator = {
+    model_spec.option.integrator = {
         "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
         "euler": mujoco.mjtIntegrator.mjINT_EULER,
     }[solver.integrator]
-    spec.option.iterations = solver.iterations
-    spec.option.ls_iterations = solver.ls_iterations
+    model_spec.option.iterations = solver.iterations
+    model_spec.option.ls_iterations = solver.ls_iterations
     if config.joint_damping != MODEL_DAMPING:
-        for joint in spec.joints:
+        for joint in model_spec.joints:
             if joint.type == mujoco.mjtJoint.mjJNT_HINGE:
                 joint.damping = [config.joint_damping, *joint.damping[1:]]  # [linear, higher-order terms]
     if not solver.joint_frictionloss:
-        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
-    return _compile(spec, robot), robot, terrains
+        model_spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
+    return _compile(model_spec, robot), robot, terrains
 
 
 def model_joint_damping(config: EnvConfig) -> np.ndarray:
@@ -57,13 +57,13 @@ def leg_dofs(model: mujoco.MjModel) -> np.ndarray:
 def _robot_spec(config: EnvConfig, robot: RobotSpec) -> mujoco.MjSpec:
     if config.robot_xml is not None:
         return load_robot_xml(config.robot_xml, robot)
-    spec = mujoco.MjSpec()
-    add_robot(spec, robot)
-    return spec
+    model_spec = mujoco.MjSpec()
+    add_robot(model_spec, robot)
+    return model_spec
 
 
-def _compile(spec: mujoco.MjSpec, robot: RobotSpec) -> mujoco.MjModel:
+def _compile(model_spec: mujoco.MjSpec, robot: RobotSpec) -> mujoco.MjModel:
     try:
-        return spec.compile()
+        return model_spec.compile()
     except ValueError as err:
         raise HaclError(f"the {robot.name} model does not compile: {str(err).splitlines()[0]}") from None

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hacl.envs.config import NoiseConfig
-from hacl.robots.spec import NUM_JOINTS
+from hacl.robots.facts import NUM_JOINTS
 
 COMMAND_SCALE = np.array([2.0, 2.0, 0.25])
 LIN_VEL_SCALE = 2.0

@@ -86,15 +86,15 @@ def heightfield(kind: str, config: TerrainConfig) -> np.ndarray:
     return np.kron(heights, np.ones((cells, cells)))[:n, :n]
 
 
-def add_terrains(spec: mujoco.MjSpec, config: TerrainConfig) -> dict[str, str]:
+def add_terrains(model_spec: mujoco.MjSpec, config: TerrainConfig) -> dict[str, str]:
     """Add one geom per terrain kind used; returns kind -> geom name."""
     names = {}
-    texture = spec.add_texture(name="checker", type=mujoco.mjtTexture.mjTEXTURE_2D, width=256, height=256)
+    texture = model_spec.add_texture(name="checker", type=mujoco.mjtTexture.mjTEXTURE_2D, width=256, height=256)
     texture.builtin = mujoco.mjtBuiltin.mjBUILTIN_CHECKER
     texture.rgb1, texture.rgb2 = (0.62, 0.62, 0.66), (0.42, 0.42, 0.46)
-    material = spec.add_material(name="checker", texrepeat=(1.0, 1.0), texuniform=True)
+    material = model_spec.add_material(name="checker", texrepeat=(1.0, 1.0), texuniform=True)
     material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "checker"  # 1 m squares: speed is visible in videos
-    spec.worldbody.add_light(
+    model_spec.worldbody.add_light(
         name="sun", pos=(0.0, 0.0, 10.0), dir=(0.3, 0.3, -1.0), type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
     )
     for kind in dict.fromkeys(config.kinds):
@@ -102,12 +102,12 @@ def add_terrains(spec: mujoco.MjSpec, config: TerrainConfig) -> dict[str, str]:
         if kind in HEIGHTFIELDS:
             heights = np.pad(heightfield(kind, config), ((0, 1), (0, 1)), mode="wrap")  # last row = first
             top = max(float(heights.max()), 1e-3)
-            hfield = spec.add_hfield(name=name, size=(config.size, config.size, top, 0.1))
+            hfield = model_spec.add_hfield(name=name, size=(config.size, config.size, top, 0.1))
             hfield.nrow, hfield.ncol = heights.shape
             hfield.userdata = (heights / top).astype(np.float32).reshape(-1).tolist()
-            geom = spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=name)
+            geom = model_spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=name)
         else:
-            geom = spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_PLANE, size=(0, 0, 0.05))
+            geom = model_spec.worldbody.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_PLANE, size=(0, 0, 0.05))
             if kind.startswith("slope"):
                 angle = np.radians(float(kind.removeprefix("slope")))
                 geom.quat = (np.cos(-angle / 2), 0.0, np.sin(-angle / 2), 0.0)  # uphill along +x

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from hacl.evaluation import metrics
-from hacl.robots.spec import JOINTS_PER_LEG, LEGS
+from hacl.robots.facts import JOINTS_PER_LEG, LEGS
 
 SATURATED = 0.95
 """A joint's torque counts as at its limit from this fraction of the limit on."""

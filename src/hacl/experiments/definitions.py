@@ -240,28 +240,33 @@ def trials(
     config = SCALES[scale]
     archive = Path(out).absolute() / "runs" / scale
     pool = (Path(runs).absolute() if runs is not None else Path(out).absolute() / "runs") / scale
-    specs = sorted(_specs(name, scale), key=lambda spec: spec.seed)  # stable: rows keep their order within a seed
+    specs = sorted(_specs(name, scale), key=lambda each: each.seed)  # stable: rows keep their order within a seed
     return [
         Trial(
-            spec.name,
-            trial_config(spec, scale, pool, device, backend),
-            dataclasses.replace(config.evaluate, terrains=spec.evaluate_terrains),
+            trial_spec.name,
+            trial_config(trial_spec, scale, pool, device, backend),
+            dataclasses.replace(config.evaluate, terrains=trial_spec.evaluate_terrains),
             threads,
             config.evaluated_at,
-            None if pool == archive else archive / spec.name,
+            None if pool == archive else archive / trial_spec.name,
         )
-        for spec in specs
+        for trial_spec in specs
     ]
 
 
-def trial_config(spec: TrialSpec, scale: str, pool: Path, device: str = "cpu", backend: str = "cpu") -> TrainConfig:
-    """The scale's preset with only what ``spec`` varies changed (and the smoke scale's sizes)."""
+def trial_config(
+    trial_spec: TrialSpec, scale: str, pool: Path, device: str = "cpu", backend: str = "cpu"
+) -> TrainConfig:
+    """The scale's preset with only what ``trial_spec`` varies changed (and the smoke scale's sizes)."""
     config = SCALES[scale]
     base = apply_preset(TrainConfig(), config.preset)
     env = dataclasses.replace(
-        base.env, robot=spec.robot, terrain=dataclasses.replace(base.env.terrain, kinds=spec.terrains), backend=backend
+        base.env,
+        robot=trial_spec.robot,
+        terrain=dataclasses.replace(base.env.terrain, kinds=trial_spec.terrains),
+        backend=backend,
     )
-    grid = base.grid if spec.bins is None else dataclasses.replace(base.grid, bins=spec.bins)
+    grid = base.grid if trial_spec.bins is None else dataclasses.replace(base.grid, bins=trial_spec.bins)
     policy, student = base.policy, base.student
     if config.sizes is not None:
         env = dataclasses.replace(env, num_envs=config.sizes.num_envs)
@@ -270,16 +275,16 @@ def trial_config(spec: TrialSpec, scale: str, pool: Path, device: str = "cpu", b
     return dataclasses.replace(
         base,
         env=env,
-        curriculum=spec.curriculum,
+        curriculum=trial_spec.curriculum,
         grid=grid,
         policy=policy,
         student=student,
         iterations=config.iterations,
         save_interval=config.save_interval,
-        seed=spec.seed,
+        seed=trial_spec.seed,
         device=device,
         log_dir=pool,
-        run_name=spec.name,
+        run_name=trial_spec.name,
     ).resolved()
 
 

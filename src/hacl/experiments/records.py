@@ -1,6 +1,6 @@
 """One experiment run's numbers as a typed record: what the tables, plots and ``results.csv`` are made of.
 
-A record is built once from the run's spec, its ``eval.json`` and its training history; tables read its
+A record is built once from the run's ``TrialSpec``, its ``eval.json`` and its training history; tables read its
 fields (``record.tracking_at(6.0)``, ``record.terrain("stairs")``), never column names parsed back.
 """
 
@@ -43,7 +43,7 @@ class TerrainTopSpeed:
 
 @dataclass(frozen=True)
 class RunRecord:
-    """One trial: its spec, the metrics at the top commands, how far its command box grew."""
+    """One trial: what it varies, the metrics at the top commands, how far its command box grew."""
 
     run: str
     curriculum: str
@@ -106,10 +106,11 @@ def _at(rows: list[dict[str, float]], vx: float = 0.0, wz: float = 0.0) -> dict[
 
 
 def run_record(
-    name: str, spec: Any, evaluation: dict[str, Any], history: list[dict[str, float]], bins: int, row: str
+    name: str, trial_spec: Any, evaluation: dict[str, Any], history: list[dict[str, float]], bins: int, row: str
 ) -> RunRecord:
-    """The record of the trial ``name`` (``spec``: its :class:`~hacl.experiments.definitions.TrialSpec`; ``bins``: its
-    grid's cell count; ``row``: its Table II row) from its ``eval.json`` contents and its training history."""
+    """The record of the trial ``name`` (``trial_spec``: its :class:`~hacl.experiments.definitions.TrialSpec`;
+    ``bins``: its grid's cell count; ``row``: its Table II row) from its ``eval.json`` contents and its training
+    history."""
     flat = next(iter(evaluation["results"].values()))["nominal"]
     vx_top = max(r["vx_command"] for r in flat)
     wz_top = max(r["wz_command"] for r in flat)
@@ -125,10 +126,10 @@ def run_record(
     return RunRecord(
         run=name,
         curriculum=row,
-        predictor=getattr(spec.curriculum, "predictor", ""),
-        robot=spec.robot,
+        predictor=getattr(trial_spec.curriculum, "predictor", ""),
+        robot=trial_spec.robot,
         bins=bins,
-        seed=spec.seed,
+        seed=trial_spec.seed,
         iterations=evaluation["iteration"],
         vx_command_top=vx_top,
         vx_at_top=at_top.get("vx_achieved", NAN),

@@ -166,11 +166,11 @@ def pending_markdown(name: str, scale: str, pending: list[Trial], total: int) ->
     key = GROUP_BY.get(name)
     counts: dict[str, int] = defaultdict(int)
     for trial in pending:
-        spec = definitions.spec_of(trial.name, name, scale)
+        trial_spec = definitions.spec_of(trial.name, name, scale)
         if key == "curriculum":
-            group = definitions.row_label(spec.curriculum)
+            group = definitions.row_label(trial_spec.curriculum)
         elif key == "predictor":
-            group = getattr(spec.curriculum, "predictor", "")
+            group = getattr(trial_spec.curriculum, "predictor", "")
         else:
             group = trial.name.rsplit("_seed", 1)[0]
         counts[group] += 1
@@ -192,10 +192,12 @@ def _outcome(trial: Trial, outcomes: dict[str, Outcome]) -> dict[str, Any]:
 
 
 def trial_record(name: str, scale: str, trial: Trial, history: list[dict[str, float]]) -> RunRecord:
-    """One run's record, from its spec and ``eval.json``."""
-    spec = definitions.spec_of(trial.name, name, scale)
+    """One run's record, from its trial_spec and ``eval.json``."""
+    trial_spec = definitions.spec_of(trial.name, name, scale)
     bins = int(np.prod(trial.train.grid.bins))
-    return run_record(trial.name, spec, evaluation_of(trial), history, bins, definitions.row_label(spec.curriculum))
+    return run_record(
+        trial.name, trial_spec, evaluation_of(trial), history, bins, definitions.row_label(trial_spec.curriculum)
+    )
 
 
 def plot_experiment(name: str, histories: dict[str, list[dict[str, float]]], rows: list[RunRecord], out: Path) -> None:

@@ -70,9 +70,9 @@ class SurrogateComparisonConfig:
         if self.seeds < 1 or self.num_envs < 1 or self.iterations < 1:
             raise HaclError("testbed: seeds, num_envs and iterations must be >= 1")
         variants = {}
-        for spec in self.samplers:
-            name, options = parse_sampler(spec)
-            variants[spec] = curriculum_config(name, **options)
+        for written in self.samplers:
+            name, options = parse_sampler(written)
+            variants[written] = curriculum_config(name, **options)
         object.__setattr__(self, "variants", variants)
 
 
@@ -113,32 +113,32 @@ def run_comparison(
         raise HaclError(f"cannot write to {out}: {err.strerror}") from None
     runs: dict[str, list[dict[str, np.ndarray]]] = {}
     seconds: dict[str, list[float]] = {}
-    for spec, sampler in config.variants.items():
-        runs[spec], seconds[spec] = [], []
+    for written, sampler in config.variants.items():
+        runs[written], seconds[written] = [], []
         for seed in range(config.seeds):
             series, per_iteration, curriculum = run_one(sampler, seed, config)
-            runs[spec].append(series)
-            seconds[spec].append(per_iteration)
+            runs[written].append(series)
+            seconds[written].append(per_iteration)
             if seed == 0:
-                torch.save(curriculum.state_dict(), out / "checkpoints" / f"{_slug(spec)}.pt")
+                torch.save(curriculum.state_dict(), out / "checkpoints" / f"{_slug(written)}.pt")
             if progress_fn is not None:
-                progress_fn(spec, seed, per_iteration)
+                progress_fn(written, seed, per_iteration)
     rows = _table_rows(runs, seconds)
     _write_outputs(out, config, runs, rows)
     return {"rows": rows, "runs": runs}
 
 
-def _slug(spec: str) -> str:
-    return spec.replace(":", "-").replace("=", "_").replace(",", "-")
+def _slug(written: str) -> str:
+    return written.replace(":", "-").replace("=", "_").replace(",", "-")
 
 
 def _table_rows(runs: dict[str, list[dict]], seconds: dict[str, list[float]]) -> list[dict[str, Any]]:
     rows = []
-    for spec, seed_runs in runs.items():
-        row: dict[str, Any] = {"sampler": spec, "n": len(seed_runs)}
+    for written, seed_runs in runs.items():
+        row: dict[str, Any] = {"sampler": written, "n": len(seed_runs)}
         for key in ("mastered", "mastered_vx", "vx_max", "r_lin"):
             row[key], row[f"{key}_ci"] = mean_ci(np.array([s[key][-1] for s in seed_runs]))
-        row["ms_per_iteration"] = 1000 * float(np.mean(seconds[spec]))
+        row["ms_per_iteration"] = 1000 * float(np.mean(seconds[written]))
         rows.append(row)
     return rows
 
@@ -169,12 +169,12 @@ def _plot(path: Path, runs: dict[str, list[dict[str, np.ndarray]]]) -> None:
         ("entropy_normalised", "normalised entropy of the sampling distribution"),
     )
     for ax, (key, label) in zip(axes, panels, strict=True):
-        for spec, seed_runs in runs.items():
+        for written, seed_runs in runs.items():
             data = np.stack([s[key] for s in seed_runs])
             mean = data.mean(axis=0)
             half = np.array([mean_ci(data[:, i])[1] for i in range(data.shape[1])])
             x = np.arange(1, len(mean) + 1)
-            ax.plot(x, mean, label=spec)
+            ax.plot(x, mean, label=written)
             ax.fill_between(x, mean - half, mean + half, alpha=0.15)
         ax.set_xlabel("iteration")
         ax.set_ylabel(label)
@@ -191,7 +191,9 @@ def _write_outputs(
 ) -> None:
     (out / "config.yaml").write_text(yaml.safe_dump(plain(config), sort_keys=False))
     write_csv(out / "results.csv", rows)
-    series = {spec: [{k: v.tolist() for k, v in s.items()} for s in seed_runs] for spec, seed_runs in runs.items()}
+    series = {
+        written: [{k: v.tolist() for k, v in s.items()} for s in seed_runs] for written, seed_runs in runs.items()
+    }
     (out / "series.json").write_text(json.dumps(series))
     table = _markdown_table(rows, config)
     (out / "table.md").write_text(table)

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from hacl.errors import HaclError
-from hacl.robots.spec import JOINTS_PER_LEG, LEGS, Inertial, RobotSpec, joint_name
+from hacl.robots.facts import JOINTS_PER_LEG, LEGS, Inertial, RobotSpec, joint_name
 
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 0, 1  # robot geoms touch the world, never each other
 SENSOR_MARGIN = 0.01  # touch sites are this much larger than the geoms they watch (m)
@@ -41,12 +41,14 @@ def _add_geom(body: mujoco.MjsBody, collide: bool, **kwargs) -> mujoco.MjsGeom:
     return geom
 
 
-def add_robot(spec: mujoco.MjSpec, robot: RobotSpec, foot_friction: float = 1.0, instrumented: bool = True) -> None:
-    """Add the robot's bodies to ``spec``'s world body, and (``instrumented``) its servos and sensors."""
-    spec.compiler.degree = False  # every angle in hacl is in radians
+def add_robot(
+    model_spec: mujoco.MjSpec, robot: RobotSpec, foot_friction: float = 1.0, instrumented: bool = True
+) -> None:
+    """Add the robot's bodies to ``model_spec``'s world body, and (``instrumented``) its servos and sensors."""
+    model_spec.compiler.degree = False  # every angle in hacl is in radians
     if robot.balance_inertia:
-        spec.compiler.balanceinertia = True
-    trunk = spec.worldbody.add_body(name="trunk", pos=(0.0, 0.0, robot.standing_height))
+        model_spec.compiler.balanceinertia = True
+    trunk = model_spec.worldbody.add_body(name="trunk", pos=(0.0, 0.0, robot.standing_height))
     trunk.add_freejoint(name="root")
     _set_inertial(trunk, robot.trunk)
     _add_geom(
@@ -114,17 +116,19 @@ def add_robot(spec: mujoco.MjSpec, robot: RobotSpec, foot_friction: float = 1.0,
         )
         foot.friction = (foot_friction, 0.005, 0.0001)
     if instrumented:
-        instrument(spec, robot)
+        instrument(model_spec, robot)
 
 
-def instrument(spec: mujoco.MjSpec, robot: RobotSpec, trunk_box: tuple[float, float, float] | None = None) -> None:
-    """Add what the env needs to a quadruped spec: PD servos, touch sites and sensors, the home keyframe.
+def instrument(
+    model_spec: mujoco.MjSpec, robot: RobotSpec, trunk_box: tuple[float, float, float] | None = None
+) -> None:
+    """Add what the env needs to a quadruped model: PD servos, touch sites and sensors, the home keyframe.
 
     Expects bodies ``trunk`` and ``<leg>_thigh`` / ``<leg>_calf``, joints named as in ``robot`` and foot
     spheres named ``<leg>_foot`` in the calf bodies (as :func:`add_robot` makes them, and as
     :func:`load_robot_xml` renames them).
     """
-    trunk = spec.body("trunk")
+    trunk = model_spec.body("trunk")
     trunk.add_site(
         name="trunk_touch",
         type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -132,7 +136,7 @@ def instrument(spec: mujoco.MjSpec, robot: RobotSpec, trunk_box: tuple[float, fl
         group=4,
     )
     for leg_name in LEGS:
-        thigh, calf = spec.body(f"{leg_name}_thigh"), spec.body(f"{leg_name}_calf")
+        thigh, calf = model_spec.body(f"{leg_name}_thigh"), model_spec.body(f"{leg_name}_calf")
         thigh.add_site(
             name=f"{leg_name}_thigh_touch",
             type=mujoco.mjtGeom.mjGEOM_CAPSULE,
@@ -140,7 +144,7 @@ def instrument(spec: mujoco.MjSpec, robot: RobotSpec, trunk_box: tuple[float, fl
             fromto=(0, 0, 0, *calf.pos),
             group=4,
         )
-        foot = spec.geom(f"{leg_name}_foot")
+        foot = model_spec.geom(f"{leg_name}_foot")
         calf.add_site(
             name=f"{leg_name}_foot_touch",
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
@@ -150,7 +154,7 @@ def instrument(spec: mujoco.MjSpec, robot: RobotSpec, trunk_box: tuple[float, fl
         )
     for leg_name, leg in zip(LEGS, robot.legs, strict=True):
         for part, joint in zip(JOINTS_PER_LEG, leg.joints, strict=True):
-            actuator = spec.add_actuator(name=f"{leg_name}_{part}", target=joint_name(leg_name, part))
+            actuator = model_spec.add_actuator(name=f"{leg_name}_{part}", target=joint_name(leg_name, part))
             actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
             actuator.set_to_position(kp=robot.kp, kv=robot.kd)
             actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
@@ -160,8 +164,10 @@ def instrument(spec: mujoco.MjSpec, robot: RobotSpec, trunk_box: tuple[float, fl
         *(f"{leg}_thigh_touch" for leg in LEGS),
         *(f"{leg}_foot_touch" for leg in LEGS),
     ):
-        spec.add_sensor(name=site, type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
-    home = spec.add_key(name="home")
+        model_spec.add_sensor(
+            name=site, type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site
+        )
+    home = model_spec.add_key(name="home")
     home.qpos = [0.0, 0.0, robot.standing_height, 1.0, 0.0, 0.0, 0.0, *robot.default_pose]
     home.ctrl = list(robot.default_pose)
 
@@ -176,41 +182,41 @@ def load_robot_xml(path: str, robot: RobotSpec) -> mujoco.MjSpec:
     dropped, and its geoms set to touch the world but not each other.
     """
     try:
-        spec = mujoco.MjSpec.from_file(str(path))
+        model_spec = mujoco.MjSpec.from_file(str(path))
     except Exception as err:  # MuJoCo raises ValueError with the parser's message
         raise HaclError(f"cannot load robot MJCF {path}: {str(err).splitlines()[0]}") from None
-    hinges = [j.name for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_HINGE]
+    hinges = [j.name for j in model_spec.joints if j.type == mujoco.mjtJoint.mjJNT_HINGE]
     if hinges != list(robot.joint_names):
         raise HaclError(f"{path}: expected the 12 hinge joints {', '.join(robot.joint_names)}; found {hinges}")
-    roots = [j for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_FREE]
+    roots = [j for j in model_spec.joints if j.type == mujoco.mjtJoint.mjJNT_FREE]
     if len(roots) != 1:
         raise HaclError(f"{path}: expected one free joint (the trunk's), found {len(roots)}")
-    for element in (*spec.actuators, *spec.sensors, *spec.keys):
-        spec.delete(element)
-    for geom in list(spec.worldbody.geoms):
+    for element in (*model_spec.actuators, *model_spec.sensors, *model_spec.keys):
+        model_spec.delete(element)
+    for geom in list(model_spec.worldbody.geoms):
         if geom.type == mujoco.mjtGeom.mjGEOM_PLANE:
-            spec.delete(geom)
+            model_spec.delete(geom)
     trunk = roots[0].parent
     trunk.name = "trunk"
-    for geom in spec.geoms:
+    for geom in model_spec.geoms:
         if geom.contype or geom.conaffinity:
             geom.contype, geom.conaffinity = ROBOT_CONTYPE, ROBOT_CONAFFINITY
     for leg in LEGS:
-        calf = spec.body(f"{leg}_calf")
-        if calf is None or spec.body(f"{leg}_thigh") is None:
+        calf = model_spec.body(f"{leg}_calf")
+        if calf is None or model_spec.body(f"{leg}_thigh") is None:
             raise HaclError(f"{path}: expected bodies {leg}_thigh and {leg}_calf")
         spheres = [g for g in calf.geoms if g.type == mujoco.mjtGeom.mjGEOM_SPHERE and (g.contype or g.conaffinity)]
         if not spheres:
             raise HaclError(f"{path}: no colliding sphere (foot) in body {leg}_calf")
         spheres[0].name = f"{leg}_foot"
     boxes = [g for g in trunk.geoms if g.type == mujoco.mjtGeom.mjGEOM_BOX]
-    instrument(spec, robot, trunk_box=tuple(boxes[0].size) if boxes else None)
-    return spec
+    instrument(model_spec, robot, trunk_box=tuple(boxes[0].size) if boxes else None)
+    return model_spec
 
 
 def robot_spec(robot: RobotSpec, instrumented: bool = True) -> mujoco.MjSpec:
-    """A spec holding only the robot (no ground): for inspection, export and tests of the build itself."""
-    spec = mujoco.MjSpec()
-    spec.modelname = robot.name
-    add_robot(spec, robot, instrumented=instrumented)
-    return spec
+    """A model (an MjSpec) holding only the robot (no ground): for inspection, export and tests of the build itself."""
+    model_spec = mujoco.MjSpec()
+    model_spec.modelname = robot.name
+    add_robot(model_spec, robot, instrumented=instrumented)
+    return model_spec

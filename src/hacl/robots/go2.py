@@ -15,7 +15,7 @@ their mirror images.
 
 from dataclasses import replace
 
-from hacl.robots.spec import Inertial, JointSpec, LegSpec, RobotSpec, mirrored_legs
+from hacl.robots.facts import Inertial, JointSpec, LegSpec, RobotSpec, mirrored_legs
 
 HIP_JOINT = JointSpec(
     axis=(1.0, 0.0, 0.0),

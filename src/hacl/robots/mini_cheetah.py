@@ -24,7 +24,7 @@ Legs as data: the front-right leg is written out, the rear-right one differs by 
 
 from dataclasses import replace
 
-from hacl.robots.spec import Inertial, JointSpec, LegSpec, RobotSpec, mirrored_legs
+from hacl.robots.facts import Inertial, JointSpec, LegSpec, RobotSpec, mirrored_legs
 
 HIP_JOINT = JointSpec(
     axis=(1.0, 0.0, 0.0),
