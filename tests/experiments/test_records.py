@@ -6,6 +6,7 @@ import warnings
 import pytest
 from scipy import stats
 
+from hacl.curricula.base import curriculum_config
 from hacl.evaluation.statistics import format_ci, summarise
 from hacl.experiments.definitions import TrialSpec
 from hacl.experiments.records import run_record
@@ -55,6 +56,15 @@ def test_record_keeps_the_box_at_300_600_900_the_bar_and_the_drift_at_4():
     assert record.box_vx_max == ((300, 3.0), (600, 6.0), (900, 9.0)) and record.box_at(600) == 6.0
     assert record.bar_iteration == 150 and record.drift_at_4 == 0.7  # its 5-iteration mean passes 0.8 at 150
     assert record.csv_row()["box_vx_max_at_900"] == 9.0
+
+
+def test_a_record_names_hacls_predictor_and_no_predictor_for_other_samplers():
+    evaluation = {"iteration": 9, "results": {"flat": {"nominal": [_row(7.0, 0.0, 6.0, 1.0)]}}}
+    history = [{"iteration": 1.0, "curriculum/vx_max": 1.0}]
+    lstm = TrialSpec(curriculum=curriculum_config("hacl", predictor="lstm"))
+    grid = TrialSpec(curriculum=curriculum_config("grid_adaptive"))
+    assert run_record("a", lstm, evaluation, history, 2000, "hacl").predictor == "lstm"
+    assert run_record("b", grid, evaluation, history, 2000, "grid_adaptive").predictor == ""
 
 
 def test_welch_comparison_says_ahead_behind_or_not_resolved():

@@ -171,6 +171,11 @@ class TrialSpec:
     evaluate_terrains: tuple[str, ...] = ("flat",)
 
     @property
+    def predictor(self) -> str:
+        """HACL's reward predictor (Table III's row); empty for every other sampler."""
+        return self.curriculum.predictor if isinstance(self.curriculum, HACLConfig) else ""
+
+    @property
     def name(self) -> str:
         parts = [self.robot, curriculum_label(self.curriculum)]
         rule = getattr(self.curriculum, "weight_rule", HACLConfig.weight_rule)

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from hacl.evaluation.report import top_speed
+from hacl.experiments.definitions import TrialSpec
 from hacl.plotting import latest, series
 from hacl.training.report import milestones
 
@@ -106,11 +107,10 @@ def _at(rows: list[dict[str, float]], vx: float = 0.0, wz: float = 0.0) -> dict[
 
 
 def run_record(
-    name: str, trial_spec: Any, evaluation: dict[str, Any], history: list[dict[str, float]], bins: int, row: str
+    name: str, trial_spec: TrialSpec, evaluation: dict[str, Any], history: list[dict[str, float]], bins: int, row: str
 ) -> RunRecord:
-    """The record of the trial ``name`` (``trial_spec``: its :class:`~hacl.experiments.definitions.TrialSpec`;
-    ``bins``: its grid's cell count; ``row``: its Table II row) from its ``eval.json`` contents and its training
-    history."""
+    """The record of the trial ``name`` (``trial_spec``: what the trial varies; ``bins``: its grid's cell
+    count; ``row``: its Table II row) from its ``eval.json`` contents and its training history."""
     flat = next(iter(evaluation["results"].values()))["nominal"]
     vx_top = max(r["vx_command"] for r in flat)
     wz_top = max(r["wz_command"] for r in flat)
@@ -126,7 +126,7 @@ def run_record(
     return RunRecord(
         run=name,
         curriculum=row,
-        predictor=getattr(trial_spec.curriculum, "predictor", ""),
+        predictor=trial_spec.predictor,
         robot=trial_spec.robot,
         bins=bins,
         seed=trial_spec.seed,

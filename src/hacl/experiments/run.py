@@ -170,7 +170,7 @@ def pending_markdown(name: str, scale: str, pending: list[Trial], total: int) ->
         if key == "curriculum":
             group = definitions.row_label(trial_spec.curriculum)
         elif key == "predictor":
-            group = getattr(trial_spec.curriculum, "predictor", "")
+            group = trial_spec.predictor
         else:
             group = trial.name.rsplit("_seed", 1)[0]
         counts[group] += 1
