@@ -1,6 +1,7 @@
 """The CLI end to end: the main job's outputs, and one clear line for bad input."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -122,3 +123,15 @@ def test_top_level_help_lists_every_command(capsys):
     listed = capsys.readouterr().out
     for command in ("train", "testbed", "eval", "play", "export", "experiment"):
         assert f"• {command}" in listed
+
+
+def test_output_into_a_pipe_whose_reader_left_ends_quietly():
+    reader, writer = os.pipe()
+    os.close(reader)  # `hacl ... | head` once head has read its lines
+    try:
+        result = subprocess.run(
+            [sys.executable, "-m", "hacl.cli", "train", "--help"], stdout=writer, stderr=subprocess.PIPE, text=True
+        )
+    finally:
+        os.close(writer)
+    assert result.returncode == 141 and result.stderr == ""

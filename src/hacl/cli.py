@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -340,7 +341,14 @@ def train(args: list[str]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return _dispatch(list(sys.argv[1:] if argv is None else argv))
+    except BrokenPipeError:  # `hacl ... | head`: the reader has gone, so there is no one left to tell
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nor at the interpreter's last flush
+        return 141  # 128 + SIGPIPE, as a shell reports a writer whose reader left
+
+
+def _dispatch(args: list[str]) -> int:
     try:
         if args[:1] == ["train"]:
             train(args[1:])
@@ -356,6 +364,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("hacl: interrupted", file=sys.stderr)
         return 130
+    finally:
+        sys.stdout.flush()  # a closed pipe shows here, where main can still answer it
     return 0
 
 

@@ -178,9 +178,8 @@ class TrialSpec:
     @property
     def name(self) -> str:
         parts = [self.robot, curriculum_label(self.curriculum)]
-        rule = getattr(self.curriculum, "weight_rule", HACLConfig.weight_rule)
-        if rule != HACLConfig.weight_rule:
-            parts[-1] += f"-{rule}"
+        if isinstance(self.curriculum, HACLConfig) and self.curriculum.weight_rule != HACLConfig.weight_rule:
+            parts[-1] += f"-{self.curriculum.weight_rule}"
         if self.bins is not None:
             parts.append("bins" + "x".join(map(str, self.bins)))
         if self.terrains != ("flat",):
