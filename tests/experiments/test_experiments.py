@@ -177,7 +177,8 @@ def test_an_hour_scale_trial_is_the_cpu_preset_with_only_what_the_experiment_var
     preset = apply_preset(TrainConfig(), "cpu").resolved()  # a trial stores its robot's values, as hacl train does
     varied = {"curriculum", "seed", "iterations", "save_interval", "log_dir", "run_name"}
     trials = definitions.trials(name, "hour", tmp_path, runs=tmp_path / "pool")
-    assert len(trials) == (12 * 2 + 3 if name == "table2" else 5 * 2 + 1)  # rows x seeds, 3rd seeds
+    # rows x seeds 0-1, then seeds 2-4 of the rows the paper's claims rest on (table2: 3 of them, table3: 3)
+    assert len(trials) == (12 * 2 + 3 * 3 if name == "table2" else 5 * 2 + 3 * 3)
     for trial in trials:
         train = trial.train
         assert train.iterations == 900 and trial.evaluated_at == (300, 600)

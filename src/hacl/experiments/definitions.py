@@ -71,12 +71,13 @@ SCALES: dict[ScaleName, Scale] = {
         preset="cpu",
         iterations=900,
         seeds=(0, 1),
-        more_seeds=("go1_hacl-gru", "go1_hacl-gru-bump", "go1_grid_adaptive"),
-        extra_seeds=(2,),
+        more_seeds=("go1_hacl-gru", "go1_hacl-gru-bump", "go1_grid_adaptive", "go1_hacl-cnn", "go1_hacl-mlp"),
+        extra_seeds=(2, 3, 4),
         evaluate=SWEEP,
         evaluated_at=(300, 600),
         description="the cpu preset as `hacl train --preset cpu` trains it, 900 iterations (about an hour on 2 "
-        "cores), seeds 0-1 and a third for HACL, its authors'-code reading and grid_adaptive",
+        "cores), seeds 0-1, and 0-4 for the rows the paper's claims rest on (HACL, its authors'-code reading, "
+        "grid_adaptive, and the cnn and mlp predictors)",
     ),
     "paper": Scale(
         preset="paper",
