@@ -52,7 +52,7 @@ def test_every_experiment_runs_at_smoke_scale_and_writes_a_well_formed_table(nam
     assert all(line.count("|") == width for line in body)
     assert (out / f"{name}.png").exists() and (out / "runs.json").exists()
     if name == "table2":
-        assert "6.70" in table[header + 2] and "(n=1)" in table[header + 2]  # the paper's figure beside ours
+        assert "| 6.70 |" in table[header + 2]  # the paper's figure beside ours
     if name != "terrain":  # the whole forward sweep: one row per group, one column per command
         tracking = table.index("## Tracking at each forward command (wz = 0)")
         commands = {c[0] for c in definitions.SCALES["smoke"].evaluate.commands if c[2] == 0}

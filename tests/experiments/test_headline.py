@@ -30,20 +30,20 @@ def _record(name, curriculum, vx_at_7, success_at_7):
     return run_record(name, definitions.TrialSpec(), _flat(6.0, vx_at_7, success_at_7), history, 2000, curriculum)
 
 
-def test_headline_gives_seeds_ci_and_a_count_only_where_a_seed_has_no_value():
+def test_headline_gives_each_seeds_value_below_five_seeds_and_an_interval_in_range_from_five():
     rows = [
         _record("a0", "hacl", 6.8, 1.0),
         _record("a1", "hacl", 7.0, 0.5),
         _record("b0", "ucb", float("nan"), 0.0),
         _record("b1", "ucb", 6.0, 0.25),
     ]
-    lines = headline_markdown("table2", rows, 10).splitlines()
-    hacl = [cell.strip() for cell in lines[2].split("|")[1:-1]]
-    ucb = [cell.strip() for cell in lines[3].split("|")[1:-1]]
-    assert hacl[:2] == ["hacl", "2"] and hacl[4] == "6.90 ± 1.27" and hacl[5] == "75 ± 318" and hacl[6] == "6.70"
-    assert ucb[4] == "6.00 (n=1)" and ucb[5] == "12 ± 159" and ucb[6] == "0.20"
-    assert lines[-1].startswith("4 of the table's 10 runs finished")
-    assert lines[-1].endswith("t = 12.7 at 2 seeds).")
+    rows += [_record(f"c{seed}", "grid_adaptive", 7.0, share) for seed, share in enumerate((1, 1, 1, 1, 0.125))]
+    lines = headline_markdown("table2", rows, 12).splitlines()
+    hacl, ucb, grid = ([cell.strip() for cell in line.split("|")[1:-1]] for line in lines[2:5])
+    assert hacl[:2] == ["hacl", "2"] and hacl[4] == "6.80 / 7.00" and hacl[5] == "100 / 50" and hacl[6] == "6.70"
+    assert ucb[4] == "– / 6.00" and ucb[5] == "0 / 25" and ucb[6] == "0.20"
+    assert grid[1] == "5" and grid[4] == "7.00 [7.00, 7.00]" and grid[5].endswith(", 100]")  # t alone reaches 126 %
+    assert lines[-1].startswith("9 of the table's 12 runs finished")
 
 
 @pytest.mark.parametrize("name", ["table2", "table3"])

@@ -3,11 +3,12 @@
 import math
 import warnings
 
+import numpy as np
 import pytest
 from scipy import stats
 
 from hacl.curricula.base import curriculum_config
-from hacl.evaluation.statistics import format_ci, summarise
+from hacl.evaluation.statistics import NON_NEGATIVE, format_ci, over_seeds
 from hacl.experiments.definitions import TrialSpec
 from hacl.experiments.records import run_record
 from hacl.experiments.tables import comparison_markdown, intervals_apart, switch_rule_markdown, verdict, welch
@@ -105,8 +106,19 @@ def test_one_mean_ci_format():
     assert format_ci(1.234, 0.05) == "1.23 ± 0.05"
     assert format_ci(1.234, 0.0, 2, n=1) == "1.23 (n=1)"
     assert format_ci(math.nan, math.nan) == "–"
-    assert summarise([1.0, 3.0, math.nan]) == "2.00 ± 12.71 (n=2)"
-    assert summarise([math.nan]) == "– (n=0)"
+
+
+def test_below_five_seeds_a_cell_shows_each_seed_and_from_five_an_interval_inside_the_measures_range():
+    assert over_seeds([6.83, 6.44, 6.34]) == "6.83 / 6.44 / 6.34"
+    assert over_seeds([62.5, math.nan], 0) == "62 / –"
+    # five shares of episodes up: Student's t reaches past 100 %, the cell stops at it
+    shares = [100.0, 100.0, 100.0, 100.0, 12.5]
+    mean, half = 82.5, stats.t.ppf(0.975, 4) * np.std(shares, ddof=1) / math.sqrt(5)
+    assert mean + half > 100 and over_seeds(shares, 0, (0.0, 100.0)) == f"82 [{mean - half:.0f}, 100]"
+    bars = [400.0, 450.0, 300.0, 2000.0, 350.0]  # iterations of the 1 m/s bar: t reaches below 0
+    half = stats.t.ppf(0.975, 4) * np.std(bars, ddof=1) / math.sqrt(5)
+    assert over_seeds(bars, 0, NON_NEGATIVE) == f"700 [0, {700 + half:.0f}]"
+    assert over_seeds([1.0, 2.0, 3.0, 4.0, 5.0, math.nan]).endswith("(n=5)")
 
 
 def _hacl_run(curriculum, seed, vx_at_7, success_at_7):

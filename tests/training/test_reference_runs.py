@@ -1,5 +1,6 @@
-"""Refactors leave what is learned alone: a fixed-seed 3-iteration cpu-preset run of `hacl`, `rma` and
-`terrain_progression` ends in exactly the checkpoint recorded in ``reference_runs.json`` (on the machine and
+"""Refactors leave what is learned alone: a fixed-seed 3-iteration cpu-preset run of every row the hour-scale
+tables train on (the default `hacl`, its authors'-code reading, `grid_adaptive`, the cnn and mlp predictors, `rma`
+and `terrain_progression`) ends in exactly the checkpoint recorded in ``reference_runs.json`` (on the machine and
 library versions it was recorded with; elsewhere the test skips). A change that alters the numbers on purpose
 is a new training-code version: record anew with ``HACL_RECORD_REFERENCE=1 pytest
 tests/training/test_reference_runs.py`` and say so in the log, since the hour-scale tables' runs must all train
@@ -24,7 +25,16 @@ from hacl.training.trainer import Trainer
 pytestmark = pytest.mark.integration
 
 REFERENCE = Path(__file__).with_name("reference_runs.json")
-CURRICULA = ("hacl", "rma", "terrain_progression")
+REFERENCE_ROWS: dict[str, tuple[str, dict]] = {
+    "hacl": ("hacl", {}),
+    "hacl-bump": ("hacl", {"weight_rule": "bump"}),
+    "grid_adaptive": ("grid_adaptive", {}),
+    "hacl-cnn": ("hacl", {"predictor": "cnn"}),
+    "hacl-mlp": ("hacl", {"predictor": "mlp"}),
+    "rma": ("rma", {}),
+    "terrain_progression": ("terrain_progression", {}),
+}
+"""Each reference run's name: its curriculum and the options the table's row sets."""
 
 
 def _machine() -> str:
@@ -50,13 +60,18 @@ def _digest(value, h) -> None:
         h.update(repr(value).encode())
 
 
-def _run(name: str) -> str:
+def _run(row: str) -> str:
+    name, options = REFERENCE_ROWS[row]
     base = apply_preset(TrainConfig(), "cpu")
     env = dataclasses.replace(base.env, num_envs=64)
     if name == "terrain_progression":
         env = dataclasses.replace(env, terrain=TerrainConfig(kinds=("flat", "rough", "stones")))
     config = dataclasses.replace(
-        base, env=env, policy=PolicyConfig(hidden_dims=(32, 16)), curriculum=curriculum_config(name), iterations=3
+        base,
+        env=env,
+        policy=PolicyConfig(hidden_dims=(32, 16)),
+        curriculum=curriculum_config(name, **options),
+        iterations=3,
     )
     trainer = Trainer(config)
     trainer.train(3)
@@ -68,12 +83,14 @@ def _run(name: str) -> str:
     return h.hexdigest()
 
 
-def test_a_fixed_seed_run_ends_in_the_recorded_checkpoint():
+@pytest.mark.parametrize("row", REFERENCE_ROWS)
+def test_a_fixed_seed_run_ends_in_the_recorded_checkpoint(row):
     recorded = json.loads(REFERENCE.read_text()) if REFERENCE.exists() else {}
     machine = _machine()
-    digests = {name: _run(name) for name in CURRICULA}
+    digest = _run(row)
     if os.environ.get("HACL_RECORD_REFERENCE"):
-        REFERENCE.write_text(json.dumps(recorded | {machine: digests}, indent=2) + "\n")
-    if machine not in recorded and not os.environ.get("HACL_RECORD_REFERENCE"):
-        pytest.skip(f"no reference recorded for {machine}")
-    assert digests == json.loads(REFERENCE.read_text())[machine]
+        recorded.setdefault(machine, {})[row] = digest
+        REFERENCE.write_text(json.dumps(recorded, indent=2) + "\n")
+    if row not in recorded.get(machine, {}):
+        pytest.skip(f"no reference recorded for {row} on {machine}")
+    assert digest == recorded[machine][row]

@@ -65,7 +65,30 @@ def format_ci(mean: float, half: float, digits: int = 2, n: int | None = None) -
     return text if n is None else f"{text} (n={n})"
 
 
-def summarise(values: Sequence[float], digits: int = 2) -> str:
-    """``mean ± CI (n)`` over the finite values (seeds, runs)."""
+SEEDS_FOR_AN_INTERVAL = 5
+"""Below this many seeds a table shows each seed's value; from it, the mean and its 95 % interval."""
+
+Bounds = tuple[float, float]
+UNBOUNDED: Bounds = (-math.inf, math.inf)
+NON_NEGATIVE: Bounds = (0.0, math.inf)
+
+
+def clipped_interval(values: Sequence[float] | np.ndarray, bounds: Bounds = UNBOUNDED) -> tuple[float, float, float]:
+    """Mean of the finite values and its 95 % Student-t interval, clipped to the measure's range ``bounds``
+    (a share cannot leave [0, 1], an iteration cannot be negative); NaNs with fewer than two values."""
     mean, half, n = finite_mean_ci(values)
-    return format_ci(mean, half, digits, n)
+    if n < 2:
+        return mean, math.nan, math.nan
+    return mean, max(mean - half, bounds[0]), min(mean + half, bounds[1])
+
+
+def over_seeds(values: Sequence[float], digits: int = 2, bounds: Bounds = UNBOUNDED) -> str:
+    """One measure over a row's seeds, as a table cell: below :data:`SEEDS_FOR_AN_INTERVAL` finite values each
+    seed's value (``6.83 / 6.44 / 6.34``, ``–`` for a seed without one); from it the mean and its 95 % interval
+    inside ``bounds`` (``6.54 [5.89, 7.18]``), with the count where a seed has no value."""
+    finite = int(np.isfinite(np.asarray(values, dtype=np.float64)).sum())
+    if finite < SEEDS_FOR_AN_INTERVAL:
+        return " / ".join(f"{v:.{digits}f}" if math.isfinite(v) else "–" for v in values) or "–"
+    mean, low, high = clipped_interval(values, bounds)
+    text = f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+    return text if finite == len(values) else f"{text} (n={finite})"

@@ -12,7 +12,16 @@ from typing import Any, Literal
 
 from scipy import stats
 
-from hacl.evaluation.statistics import finite_mean, finite_mean_ci, format_ci, summarise, t_factor
+from hacl.evaluation.statistics import (
+    NON_NEGATIVE,
+    SEEDS_FOR_AN_INTERVAL,
+    UNBOUNDED,
+    Bounds,
+    clipped_interval,
+    finite_mean,
+    format_ci,
+    over_seeds,
+)
 from hacl.experiments import definitions
 from hacl.experiments.records import BOX_AT, RunRecord
 from hacl.training.config import TrainConfig
@@ -21,8 +30,12 @@ GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum",
 """The record field each experiment's rows are made of."""
 REFERENCE = {"table2": "hacl", "table3": "gru"}
 """The row every other row is compared with: the default HACL (its GRU predictor in Table III)."""
-AT_SEVEN = (("vx at 7 m/s", "vx_achieved"), ("success at 7 m/s", "success"))
-"""What the comparisons at 7 m/s weigh: (how the table names it, the tracking field)."""
+AT_SEVEN: tuple[tuple[str, str, Bounds], ...] = (
+    ("vx at 7 m/s", "vx_achieved", UNBOUNDED),
+    ("success at 7 m/s", "success", (-1.0, 1.0)),
+)
+"""What the comparisons at 7 m/s weigh: (how the table names it, the tracking field, the range of a difference of
+two rows' means, which the difference's interval is clipped to)."""
 CHALLENGER = definitions.HACL_READINGS["bump"]
 """Table II's row that replaces the default HACL if it is ahead by the switch rule (``intervals_apart``)."""
 
@@ -59,7 +72,7 @@ def table_markdown(
         f"Scale `{scale}`: {info.description} (preset `{info.preset}`: {example.env.num_envs} envs, "
         f"{'-'.join(map(str, example.policy.hidden_dims))} MLPs, {info.iterations} iterations, seeds {seeds}). "
         f"{trained_at_line}{trained} run(s) trained or finished by this "
-        f"call in {wall / 60:.1f} min; the others were reused. Cells: mean ± 95 % CI over seeds (n). "
+        f"call in {wall / 60:.1f} min; the others were reused. {CELLS_NOTE} "
         "Evaluation: the student policy, deterministic, at fixed commands (`hacl eval`), 8 episodes each. Our S "
         "lies in [0, 1], higher is better, a fall scoring 0 for the rest of the episode (docs/evaluation.md); the "
         "paper's S is another scale (~1000s), so only the ordering compares.",
@@ -85,72 +98,71 @@ def table_markdown(
     return "\n".join(lines)
 
 
-def _seed_cell(values: list[float], seeds: int, digits: int = 2) -> str:
-    """Mean ± 95 % CI over seeds; the count only where some seed has no value (e.g. every episode fell)."""
-    mean, half, n = finite_mean_ci(values)
-    text = format_ci(mean, half if n > 1 else math.nan, digits)
-    return text if n in (0, seeds) else f"{text} (n={n})"
+SHARE: Bounds = (0.0, 1.0)
+PERCENT: Bounds = (0.0, 100.0)
+
+CELLS_NOTE = (
+    f"Cells: below {SEEDS_FOR_AN_INTERVAL} seeds each seed's value (seed 0 / seed 1 / ...; – where a seed has none, "
+    f"e.g. every episode fell); from {SEEDS_FOR_AN_INTERVAL} the mean [95 % interval], Student's t over seeds "
+    "clipped to the measure's range (a share to [0, 1], a speed, drift or iteration to >= 0). Achieved vx is each "
+    "episode's mean over its steady part while the robot is up (an episode that fell counts until its fall), "
+    "averaged over the episodes; success is the share of episodes still up at the end."
+)
+"""How every table of seeds reads, said under it."""
 
 
 def headline_markdown(name: str, rows: list[RunRecord], total: int) -> str:
     """The README's results table, so that the README quotes the table's own numbers: per row its seeds, vx
     and success at 6 and 7 m/s, the paper's vx at 7, the drift at 4 m/s and the 1 m/s bar (mean ± 95 % CI
-    over seeds), and how many of the ``total`` runs are in it."""
+    over seeds, as :func:`over_seeds` writes them), and how many of the ``total`` runs are in it."""
     key = GROUP_BY[name]
     paper = {"table2": definitions.PAPER_TABLE2, "table3": definitions.PAPER_TABLE3}[name]
     lines = [
-        f"| {key} | seeds | vx at 6 m/s | success at 6 (%) | vx at 7 m/s | success at 7 (%) | paper: vx at 7 "
+        f"| {key} | seeds | vx at 6 m/s (while up) | success at 6 (%) | vx at 7 m/s (while up) | success at 7 (%) "
+        "| paper: vx at 7 "
         "| drift at 4 m/s (m) | 1 m/s bar (iteration) |",
         "|" + " --- |" * 9,
     ]
     groups = grouped(rows, key)
     for group, members in groups.items():
         at6, at7 = [r.tracking_at(6.0) for r in members], [r.tracking_at(7.0) for r in members]
-        seeds = len(members)
         lines.append(
-            f"| {group} | {seeds} | {_seed_cell([t.vx_achieved for t in at6], seeds)} "
-            f"| {_seed_cell([100 * t.success for t in at6], seeds, 0)} "
-            f"| {_seed_cell([t.vx_achieved for t in at7], seeds)} "
-            f"| {_seed_cell([100 * t.success for t in at7], seeds, 0)} "
-            f"| {_paper(paper.get(group, {}).get('vx_at_7'))} | {_seed_cell([r.drift_at_4 for r in members], seeds)} "
-            f"| {_seed_cell([r.bar_iteration for r in members], seeds, 0)} |"
+            f"| {group} | {len(members)} | {over_seeds([t.vx_achieved for t in at6])} "
+            f"| {over_seeds([100 * t.success for t in at6], 0, PERCENT)} "
+            f"| {over_seeds([t.vx_achieved for t in at7])} "
+            f"| {over_seeds([100 * t.success for t in at7], 0, PERCENT)} "
+            f"| {_paper(paper.get(group, {}).get('vx_at_7'))} "
+            f"| {over_seeds([r.drift_at_4 for r in members], 2, NON_NEGATIVE)} "
+            f"| {over_seeds([r.bar_iteration for r in members], 0, NON_NEGATIVE)} |"
         )
-    lines += ["", f"{len(rows)} of the table's {total} runs finished; mean ± 95 % CI over seeds{_t_note(groups)}."]
+    lines += ["", f"{len(rows)} of the table's {total} runs finished. {CELLS_NOTE}"]
     return "\n".join(lines) + "\n"
-
-
-def _t_note(groups: dict[Any, list[RunRecord]]) -> str:
-    """How wide Student's t makes an interval at the table's seed counts, so that a ± past 100 % reads as few
-    seeds rather than as a fault."""
-    counts = sorted({len(members) for members in groups.values()} - {1})
-    if not counts:
-        return ""
-    widths = ", ".join(f"{t_factor(n):.1f} at {n} seeds" for n in counts)
-    return f" (the half-width is t standard errors of the seeds' mean: t = {widths})"
 
 
 def _main_table(name: str, rows: list[RunRecord]) -> list[str]:
     key = GROUP_BY[name]
     paper = {"table2": definitions.PAPER_TABLE2, "table3": definitions.PAPER_TABLE3}.get(name, {})
     lines = [
-        f"| {key} | vx at 7 (paper) | vx at 7 | success at 7 | vx at 6 | success at 6 | top speed | drift at 4 (m) "
-        f"| S (paper) | S | CoT | box vx_max at {' / '.join(map(str, BOX_AT))} | 1 m/s bar (iteration) "
-        "| training (min) |",
-        "|" + " --- |" * 14,
+        f"| {key} | vx at 7 (paper) | vx at 7 (while up) | success at 7 | vx at 6 (while up) | success at 6 "
+        "| top speed | drift at 4 (m) | S (paper) | S | CoT | "
+        + " | ".join(f"box vx_max at {it}" for it in BOX_AT)
+        + " | 1 m/s bar (iteration) | training (min) |",
+        "|" + " --- |" * (13 + len(BOX_AT)),
     ]
     for group, members in grouped(rows, key).items():
         ref = paper.get(group, {})
         at6, at7 = [r.tracking_at(6.0) for r in members], [r.tracking_at(7.0) for r in members]
-        box = " / ".join(summarise([r.box_at(it) for r in members], 1) for it in BOX_AT)
+        box = " | ".join(over_seeds([r.box_at(it) for r in members], 1, NON_NEGATIVE) for it in BOX_AT)
         lines.append(
             f"| {ref.get('label', group)} | {_paper(ref.get('vx_at_7'))} "
-            f"| {summarise([t.vx_achieved for t in at7])} | {summarise([t.success for t in at7])} "
-            f"| {summarise([t.vx_achieved for t in at6])} | {summarise([t.success for t in at6])} "
-            f"| {summarise([r.top_speed for r in members])} | {summarise([r.drift_at_4 for r in members])} "
-            f"| {_paper(ref.get('S'))} | {summarise([r.S_at_top for r in members], 3)} "
-            f"| {summarise([r.CoT_at_top for r in members])} | {box} "
-            f"| {summarise([r.bar_iteration for r in members], 0)} "
-            f"| {summarise([r.train_minutes for r in members], 1)} |"
+            f"| {over_seeds([t.vx_achieved for t in at7])} | {over_seeds([t.success for t in at7], 2, SHARE)} "
+            f"| {over_seeds([t.vx_achieved for t in at6])} | {over_seeds([t.success for t in at6], 2, SHARE)} "
+            f"| {over_seeds([r.top_speed for r in members], 2, NON_NEGATIVE)} "
+            f"| {over_seeds([r.drift_at_4 for r in members], 2, NON_NEGATIVE)} "
+            f"| {_paper(ref.get('S'))} | {over_seeds([r.S_at_top for r in members], 3, SHARE)} "
+            f"| {over_seeds([r.CoT_at_top for r in members], 2, NON_NEGATIVE)} | {box} "
+            f"| {over_seeds([r.bar_iteration for r in members], 0, NON_NEGATIVE)} "
+            f"| {over_seeds([r.train_minutes for r in members], 1, NON_NEGATIVE)} |"
         )
     return lines
 
@@ -162,8 +174,9 @@ def tracking_markdown(rows: list[RunRecord], key: str) -> list[str]:
         "",
         "## Tracking at each forward command (wz = 0)",
         "",
-        "Cells: achieved vx (m/s) over the steady part of the episodes, mean ± 95 % CI over the seeds that "
-        "had any steady time (n); then success (still up at the end), mean over all seeds.",
+        "Cells: achieved vx (m/s) while up, per seed below "
+        f"{SEEDS_FOR_AN_INTERVAL} seeds, else the mean [95 % interval]; then success (still up at the end), mean "
+        "over all seeds.",
         "",
         f"| {key} | " + " | ".join(f"{c:g} m/s" for c in commands) + " |",
         "|" + " --- |" * (len(commands) + 1),
@@ -173,7 +186,7 @@ def tracking_markdown(rows: list[RunRecord], key: str) -> list[str]:
         for c in commands:
             at = [r.tracking_at(c) for r in members]
             rate = finite_mean([t.success for t in at])
-            cells.append(f"{summarise([t.vx_achieved for t in at])}, {100 * rate:.0f} %")
+            cells.append(f"{over_seeds([t.vx_achieved for t in at])}, {100 * rate:.0f} %")
         lines.append(f"| {group} | " + " | ".join(cells) + " |")
     return lines
 
@@ -234,9 +247,9 @@ def verdict(low: float, high: float, counts: tuple[int, int]) -> Verdict:
 def _sentences(verdicts: list[Verdict]) -> str:
     """One sentence per measure at 7 m/s; measures with one verdict share a sentence ("vx and success ...")."""
     if len(set(verdicts)) == 1:
-        measures = " and ".join(what.removesuffix(" at 7 m/s") for what, _ in AT_SEVEN)
+        measures = " and ".join(what.removesuffix(" at 7 m/s") for what, _, _ in AT_SEVEN)
         return verdicts[0].sentence(f"{measures} at 7 m/s")
-    return "; ".join(v.sentence(what) for v, (what, _) in zip(verdicts, AT_SEVEN, strict=True))
+    return "; ".join(v.sentence(what) for v, (what, _, _) in zip(verdicts, AT_SEVEN, strict=True))
 
 
 def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list[str]:
@@ -249,7 +262,8 @@ def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list
         "",
         f"## The default HACL (`{reference}`) against each row, at 7 m/s",
         "",
-        "Differences are the default's mean minus the row's, with the 95 % CI of Welch's t over seeds.",
+        "Differences are the default's mean minus the row's, with the 95 % CI of Welch's t over seeds (a "
+        "difference in success clipped to [-1, +1]).",
         "",
         f"| {key} | n | difference in vx at 7 (m/s) | difference in success at 7 | what it shows |",
         "| --- | --- | --- | --- | --- |",
@@ -258,9 +272,10 @@ def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list
         if group == reference:
             continue
         cells, verdicts = [], []
-        for _, field in AT_SEVEN:
+        for _, field, bounds in AT_SEVEN:
             ours, theirs = _at_seven(base, field), _at_seven(members, field)
             difference, low, high = welch(ours, theirs)
+            low, high = max(low, bounds[0]), min(high, bounds[1])
             interval = f" [{low:+.2f}, {high:+.2f}]" if math.isfinite(low) else ""
             cells.append(f"{difference:+.2f}{interval}" if math.isfinite(difference) else "–")
             counts = (sum(map(math.isfinite, ours)), sum(map(math.isfinite, theirs)))
@@ -272,18 +287,19 @@ def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list
 def intervals_apart(default: list[float], challenger: list[float]) -> bool | None:
     """Whether the challenger's 95 % interval over seeds lies wholly above the default's; None with fewer than
     two finite values on a side (no interval to compare)."""
-    ours, theirs = finite_mean_ci(default), finite_mean_ci(challenger)
-    if min(ours[2], theirs[2]) < 2:
+    ours, theirs = clipped_interval(default), clipped_interval(challenger)
+    if not (math.isfinite(ours[2]) and math.isfinite(theirs[1])):
         return None
-    return theirs[0] - theirs[1] > ours[0] + ours[1]
+    return theirs[1] > ours[2]
 
 
 def _interval(values: list[float]) -> str:
     """``low to high (n = k)``: the 95 % interval over seeds; the mean alone with one value, – with none."""
-    mean, half, n = finite_mean_ci(values)
+    mean, low, high = clipped_interval(values)
+    n = sum(map(math.isfinite, values))
     if n < 2:
         return format_ci(mean, math.nan, 2, n)
-    return f"{mean - half:.2f} to {mean + half:.2f} (n={n})"
+    return f"{low:.2f} to {high:.2f} (n={n})"
 
 
 def switch_rule_markdown(rows: list[RunRecord]) -> list[str]:
@@ -303,7 +319,7 @@ def switch_rule_markdown(rows: list[RunRecord]) -> list[str]:
         "",
     ]
     decisions = []
-    for what, field in AT_SEVEN:
+    for what, field, _ in AT_SEVEN:
         ours, theirs = _at_seven(default, field), _at_seven(challenger, field)
         apart = intervals_apart(ours, theirs)
         decisions.append(apart)
@@ -330,7 +346,9 @@ def _terrain_table(rows: list[RunRecord]) -> list[str]:
         speeds = [t.top_speed for t in tops]
         ratio = [s / f if f else math.nan for s, f in zip(speeds, flat, strict=True)]
         lines.append(
-            f"| {terrain} | {summarise(speeds)} | {summarise([100 * x for x in ratio], 0)} % "
-            f"| {summarise([t.success for t in tops])} | {summarise([t.lateral_drift_m for t in tops])} |"
+            f"| {terrain} | {over_seeds(speeds, 2, NON_NEGATIVE)} "
+            f"| {over_seeds([100 * x for x in ratio], 0, NON_NEGATIVE)} % "
+            f"| {over_seeds([t.success for t in tops], 2, SHARE)} "
+            f"| {over_seeds([t.lateral_drift_m for t in tops], 2, NON_NEGATIVE)} |"
         )
     return lines
