@@ -49,6 +49,8 @@ class Scale:
     evaluated_at: tuple[int, ...] = ()
     """Iterations whose checkpoints are evaluated too (beside the last): learning curves from the same runs."""
     description: str = ""
+    planned_at: str = ""
+    """The commit at which this scale's rows and seeds were fixed, before their runs (docs/experiments.md)."""
 
 
 SWEEP = EvalConfig()
@@ -73,6 +75,7 @@ SCALES: dict[ScaleName, Scale] = {
         seeds=(0, 1),
         more_seeds=("go1_hacl-gru", "go1_hacl-gru-bump", "go1_grid_adaptive", "go1_hacl-cnn", "go1_hacl-mlp"),
         extra_seeds=(2, 3, 4),
+        planned_at="6b69fc1",
         evaluate=SWEEP,
         evaluated_at=(300, 600),
         description="the cpu preset as `hacl train --preset cpu` trains it, 900 iterations (about an hour on 2 "

@@ -66,6 +66,8 @@ def table_markdown(
     info = definitions.SCALES[scale]
     seeds = sorted({*info.seeds, *info.extra_seeds})
     trained_at_line = f"Runs trained at commit(s) {', '.join(commits)}. " if commits else ""
+    if info.planned_at:
+        trained_at_line += f"Rows and seeds fixed before the runs at commit {info.planned_at}. "
     lines = [
         f"# {definitions.EXPERIMENTS[name]}",
         "",
