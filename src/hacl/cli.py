@@ -129,7 +129,8 @@ def experiment(
     from hacl.experiments.run import run_experiment
 
     out = run_experiment(name, config)
-    print(f"{out}: {', '.join(sorted(path.name for path in out.iterdir()))}")
+    if out is not None:  # a dry run writes nothing
+        print(f"{out}: {', '.join(sorted(path.name for path in out.iterdir()))}")
 
 
 def _train_entry() -> None:

@@ -210,3 +210,17 @@ def test_only_trains_the_named_runs_in_their_order_and_an_unknown_name_is_refuse
     assert [p.name for p in trained] == [names[-1], names[1]]
     assert "2 run(s) trained" in (out / "table.md").read_text()
     assert f"**Pending**: {len(names) - 2} of {len(names)} runs" in (out / "table.md").read_text()
+
+
+def test_a_dry_run_lists_each_runs_state_and_trains_and_writes_nothing(tmp_path, capsys):
+    config = ExperimentConfig(scale="smoke", out=tmp_path / "results", runs=tmp_path / "pool", dry_run=True)
+    assert run_experiment("table3", config) is None
+    listed = capsys.readouterr().out
+    assert listed.count(": to train -> trains in ") == 5 and "would run 5" in listed
+    assert not (tmp_path / "results").exists() and not (tmp_path / "pool").exists()
+    run_experiment("table3", dataclasses.replace(config, dry_run=False, max_runs=1))
+    capsys.readouterr()
+    run_experiment("table3", config)
+    listed = capsys.readouterr().out
+    assert listed.count(": committed result (") == 1 and listed.count(": to train") == 4
+    assert "4 run(s) to train: about" in listed  # the pace of the finished run

@@ -29,12 +29,14 @@ from hacl.evaluation.statistics import finite_mean
 from hacl.experiments import definitions
 from hacl.experiments.records import RunRecord, run_record
 from hacl.experiments.sweep import (
+    HISTORY_CSV,
     LocalEngine,
     Outcome,
     RayEngine,
     Trial,
     evaluation_of,
     history_of,
+    is_archived,
     is_done,
     record_dir,
     say,
@@ -44,6 +46,7 @@ from hacl.experiments.tables import GROUP_BY, REFERENCE, grouped, headline_markd
 from hacl.plotting import series, write_csv
 from hacl.provenance import commit, distinct_commits
 from hacl.serialization import portable
+from hacl.training.run_folder import checkpoint_iteration, iteration_checkpoints
 
 
 @dataclass(frozen=True)
@@ -65,6 +68,9 @@ class ExperimentConfig:
     max_runs: int | None = None
     """Train at most this many of the pending runs in this call (in order), then write the table from what is done;
     0 writes the table alone. None: every pending run."""
+    dry_run: bool = False
+    """List every run with its state (committed result, finished run folder, partial, to train), where it would
+    train and the machine-hours left; train nothing, write nothing."""
     only: tuple[str, ...] = ()
     """Train only these runs (by name, e.g. go1_hacl-gru_seed2, in this order) if pending: to bring a row's seed
     forward or share a table's runs between machines. The table is still written from every run done."""
@@ -103,8 +109,9 @@ class ExperimentConfig:
         return LocalEngine(self.workers)
 
 
-def run_experiment(name: str, config: ExperimentConfig) -> Path:
-    """Run (or finish) experiment ``name`` and write its results folder; returns that folder."""
+def run_experiment(name: str, config: ExperimentConfig) -> Path | None:
+    """Run (or finish) experiment ``name`` and write its results folder; returns that folder (None for a dry
+    run, which only lists the runs)."""
     if name not in definitions.EXPERIMENTS:
         raise HaclError(f"unknown experiment '{name}' (known: {', '.join(definitions.EXPERIMENTS)})")
     trials = definitions.trials(
@@ -115,7 +122,17 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
     if config.only:
         waiting = _named(trials, waiting, config.only, name, config.scale)
     pending = waiting[: config.max_runs]
-    say(f"{name} ({config.scale}): {len(trials)} runs, {done_before} done; this call runs {len(pending)}")
+    pool = trials[0].run_dir.parent
+    say(
+        f"{name} ({config.scale}): {len(trials)} runs, {done_before} done; "
+        f"{'would run' if config.dry_run else 'this call runs'} {len(pending)}, training in {pool}"
+    )
+    if config.scale == "smoke":
+        say("scale smoke: seconds a run on shrunk sizes, to check the pipeline; it measures nothing (--scale hour)")
+    if config.dry_run:
+        for line in dry_run_lines(name, config.scale, trials, set(t.name for t in pending)):
+            say(line)
+        return None
     start = time.perf_counter()
     outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}
     wall = time.perf_counter() - start
@@ -149,6 +166,43 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path:
             f"{len(failed)} run(s) failed after a retry ({', '.join(o.name for o in failed)}); see {out}/table.md"
         )
     return out
+
+
+def trial_state(trial: Trial) -> str:
+    """Where a trial stands: a committed result, a finished run folder, partial (and where it resumes) or to train."""
+    if is_archived(trial):
+        return f"committed result ({trial.archive})"
+    if (trial.run_dir / "eval" / "eval.json").exists():
+        if (trial.run_dir / HISTORY_CSV).exists() and not iteration_checkpoints(trial.run_dir):
+            return f"committed result ({trial.run_dir})"  # an archive read in place (the default --runs)
+        return "finished run folder"
+    saved = iteration_checkpoints(trial.run_dir)
+    if saved:
+        return f"partial: resumes from iteration {checkpoint_iteration(saved[-1])}"
+    return "to train"
+
+
+def dry_run_lines(name: str, scale: str, trials: list[Trial], pending: set[str]) -> list[str]:
+    """One line per trial (its state, and where it would train if this call would train it), then the
+    machine-hours the pending trials need at the pace of this scale's finished runs."""
+    lines = [
+        f"  {t.name}: {trial_state(t)}" + (f" -> trains in {t.run_dir}" if t.name in pending else "") for t in trials
+    ]
+    minutes = [
+        trial_record(name, scale, t, history_of(t)).train_minutes for t in trials if is_done(t)
+    ]  # training time of the finished runs, summed over their resumes
+    minutes = [m for m in minutes if np.isfinite(m)]
+    if not pending:
+        lines.append("Nothing to train.")
+    elif minutes:
+        pace = float(np.median(minutes))
+        lines.append(
+            f"{len(pending)} run(s) to train: about {len(pending) * pace / 60:.1f} machine-hours at the median "
+            f"{pace:.0f} min a run of the {len(minutes)} finished (a busier or slower machine takes longer)."
+        )
+    else:
+        lines.append(f"{len(pending)} run(s) to train; no finished run of this scale gives a pace yet.")
+    return lines
 
 
 def _named(trials: list[Trial], waiting: list[Trial], names: tuple[str, ...], name: str, scale: str) -> list[Trial]:

@@ -134,11 +134,13 @@ def archive_run(trial: Trial) -> None:
 
 
 def history_of(trial: Trial) -> list[dict[str, float]]:
-    """A done trial's per-iteration history: from its archive, else its checkpoint."""
-    if is_archived(trial):
-        with open(trial.archive / HISTORY_CSV, newline="") as f:
-            return [{k: float(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
-    return load_checkpoint(checkpoint_path(trial.run_dir))["history"]
+    """A done trial's per-iteration history: from its archive, else its checkpoint, else the run folder's own
+    history.csv (a committed archive read as the run folder, as with the default ``--runs``)."""
+    folder = trial.archive if is_archived(trial) else trial.run_dir
+    if folder == trial.run_dir and checkpoint_path(trial.run_dir).exists():
+        return load_checkpoint(checkpoint_path(trial.run_dir))["history"]
+    with open(folder / HISTORY_CSV, newline="") as f:
+        return [{k: float(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
 
 
 def evaluation_of(trial: Trial) -> dict[str, Any]:
