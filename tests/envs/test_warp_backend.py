@@ -39,6 +39,13 @@ def test_flat_ground_with_domain_randomisation_matches_the_cpu_backend():
     assert worst["qpos"] < 1e-3 and worst["rewards"] < 1e-4, worst  # measured 2.0e-4 and 2.2e-6
 
 
+def test_the_dc_motor_line_matches_the_cpu_backend():
+    from hacl.envs.motors import MotorConfig
+
+    worst = _run_both(EnvConfig(num_envs=4, stagger_episodes=False, seed=3, motor=MotorConfig(envelope="dc")))
+    assert worst["qpos"] < 1e-3 and worst["rewards"] < 1e-4, worst
+
+
 def test_heightfields_slopes_and_parked_terrains_match_the_cpu_backend():
     terrain = TerrainConfig(kinds=("rough", "flat", "stones", "slope15"))
     worst = _run_both(EnvConfig(num_envs=4, stagger_episodes=False, seed=3, terrain=terrain))

@@ -66,3 +66,24 @@ def test_eval_reports_the_reward_terms_the_env_logs_and_the_torque_shares(runs, 
     assert all(0 <= row[f"torque_at_limit/{kind}"] <= 1 for kind in ("hip", "thigh", "calf"))
     markdown = (tmp_path / "eval.md").read_text()
     assert "## Where the reward and the torque go (flat)" in markdown and "| thigh torque >= 95% of limit |" in markdown
+
+
+def test_a_torque_past_the_motors_line_at_its_speed_counts_and_the_line_says_whether_the_policy_stays_within():
+    steps, envs = 2, 1
+    torques = np.zeros((steps, envs, 12))
+    joint_vel = np.zeros((steps, envs, 12))
+    joint_vel[:, 0, 2] = 10.0  # FR calf at half its 20 rad/s: its line allows 30 (1 - 0.5) = 15 N m forward
+    torques[0, 0, 2] = 14.0  # inside the line
+    torques[1, 0, 2] = 25.0  # inside the 30 N m peak, past the line by more than the 5 % margin
+    joint_vel[1, 0, 5] = -22.0  # FL calf past its speed limit, braking at its peak: inside its line
+    torques[1, 0, 5] = 30.0
+    steady = np.ones((steps, envs), dtype=bool)
+    out = effort.episode_effort({}, torques, joint_vel, LIMITS, SPEEDS, steady)
+    assert out["torque_past_envelope/calf"][0] == pytest.approx(0.125)  # one calf of four on one step of two
+    assert out["torque_past_envelope/hip"][0] == 0.0 and out["torque_at_limit/calf"][0] == pytest.approx(0.125)
+    assert out["peak_speed/calf"][0] == 22.0 and out["peak_torque/calf"][0] == 30.0
+    rows = effort.effort_rows(out, [np.array([True])])
+    assert effort.envelope_line(["vx 7"], rows).startswith("Within the motors' published envelope at every command: no")
+    assert "calves past the torque-speed line in 12 % of steady steps at vx 7" in effort.envelope_line(["vx 7"], rows)
+    calm = effort.episode_effort({}, np.zeros_like(torques), np.zeros_like(joint_vel), LIMITS, SPEEDS, steady)
+    assert ": yes (" in effort.envelope_line(["vx 7"], effort.effort_rows(calm, [np.array([True])]))

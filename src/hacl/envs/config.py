@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
+from hacl.envs.motors import MotorConfig
 from hacl.envs.randomization import RandomizationConfig
 from hacl.envs.rewards import RewardScales
 from hacl.envs.terrains import TerrainConfig
@@ -123,6 +124,7 @@ class EnvConfig:
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     rewards: RewardScales = field(default_factory=RewardScales)
+    motor: MotorConfig = field(default_factory=MotorConfig)
 
     def __post_init__(self) -> None:
         if self.num_envs < 1:

@@ -30,6 +30,7 @@ from hacl.envs.config import EnvConfig, with_robot_defaults
 from hacl.envs.episodes import curriculum_signal, episode_log
 from hacl.envs.heading import heading_correction, wrap_angle, yaw_angle
 from hacl.envs.model import build_model, leg_dofs
+from hacl.envs.motors import make_motors
 from hacl.envs.physics import make_physics
 from hacl.envs.randomization import COLUMN, COM_OFFSET, PRIVILEGED_PARAMETERS, sample_parameters
 from hacl.envs.terrain_layout import TerrainLayout
@@ -106,6 +107,7 @@ class LocomotionEnv:
         self.rng = np.random.default_rng(config.seed)
 
         self.physics = make_physics(config.backend, self.model, n, config.solver.nthread, config.warp_device)
+        self.motors = make_motors(config.motor, self.physics, self.model, self.robot)
         self.qpos = self.physics.bind("qpos")
         self.qvel = self.physics.bind("qvel")
         self.ctrl = self.physics.bind("ctrl")
@@ -277,7 +279,7 @@ class LocomotionEnv:
         cfg = self.config
         expected_time = self.sim_time + (cfg.decimation - 0.5) * cfg.sim_dt  # float32 on warp
         failed = ~self._finite_state()
-        failed |= self.physics.step(cfg.decimation)
+        failed |= self.motors.step(cfg.decimation)
         self.step_count += 1
         self.episode_step += 1
         self.steps_run += 1

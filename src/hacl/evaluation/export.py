@@ -23,6 +23,7 @@ import numpy as np
 import torch
 import yaml
 
+from hacl.envs.motors import MotorConfig, MotorEnvelope
 from hacl.envs.observations import ANG_VEL_SCALE, COMMAND_SCALE, DOF_VEL_SCALE, POLICY_NAMES
 from hacl.errors import HaclError
 from hacl.robots import NUM_JOINTS, get_robot
@@ -88,10 +89,24 @@ def sidecar(policies, checkpoint: str) -> dict[str, Any]:
         "kp": robot.kp,
         "kd": robot.kd,
         "torque_limits": list(robot.torque_limits),
+        "motor": _motor(env.motor, robot),
         "control_hz": 1.0 / env.control_dt,
         "pd_hz": 1.0 / env.sim_dt,
         "history_length": env.history_length,
         "action_latency_trained_steps": [env.randomization.min_latency_steps, env.randomization.max_latency_steps],
+    }
+
+
+def _motor(motor: MotorConfig, robot) -> dict[str, Any]:
+    """The motor model the policy trained against, so that a robot-side user knows what it expects."""
+    if motor.envelope == "clip":
+        return {"model": "clip", "meaning": "torque clipped to torque_limits at every joint speed"}
+    envelope = MotorEnvelope.of(robot, motor)
+    return {
+        "model": "dc",
+        "meaning": "torque within [-stall (1 + w / w0), stall (1 - w / w0)], capped at +-torque_limits",
+        "stall_torque": envelope.stall.tolist(),
+        "no_load_speed": envelope.no_load.tolist(),
     }
 
 

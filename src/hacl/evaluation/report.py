@@ -212,8 +212,12 @@ def markdown(result: dict[str, Any]) -> str:
             "",
             "Per reward term the mean weighted reward per step (scale x value x dt, as TensorBoard's reward/<term>) "
             f"over the steady part; per joint kind (four legs) the share of steady steps with the torque at >= "
-            f"{effort.SATURATED:.0%} of its limit or the speed past its limit. Penalties that cost as much as faster "
-            "tracking would add, or a joint at its torque limit, are what hold a command back.",
+            f"{effort.SATURATED:.0%} of its limit, past the motor's published torque-speed line (from the peak torque "
+            "at rest to 0 at the velocity limit) or with the speed past its limit; then the peak speed and torque. "
+            "Penalties that cost as much as faster tracking would add, or a joint at its torque limit, are what hold "
+            "a command back.",
+            "",
+            effort.envelope_line(labels, result["effort"]),
             "",
             *effort.effort_table(labels, result["effort"]),
             "",
