@@ -84,3 +84,14 @@ def test_host_mirrors_of_the_gpu_path_step_like_views():
         runs.append(qpos.copy())
     np.testing.assert_array_equal(runs[0], runs[1])
     np.testing.assert_allclose(runs[0][1], model.key_qpos[0], atol=1e-6)  # env 1 back at the keyframe
+
+
+def test_the_mujoco_pair_known_not_to_work_is_refused_in_one_line():
+    from hacl.envs.warp_physics import check_versions
+    from hacl.errors import HaclError
+
+    check_versions("4.1.0", "4.0.0")  # the tested pair
+    check_versions("4.2.0", "4.2.0")
+    with pytest.raises(HaclError, match=r"mujoco 4\.2\.0 does not work with mujoco-warp 4\.0\.0") as refused:
+        check_versions("4.2.0", "4.0.0")
+    assert "\n" not in str(refused.value)

@@ -9,6 +9,7 @@ computes in float32, MuJoCo's C engine in float64.
 
 from __future__ import annotations
 
+import importlib.metadata
 import logging
 
 import mujoco
@@ -16,11 +17,25 @@ import numpy as np
 
 from hacl.errors import HaclError
 
+
+def check_versions(mujoco_version: str, warp_version: str) -> None:
+    """Refuse, in one line, the pair known not to work: mujoco 4.2 or newer beside a mujoco-warp older than 4.2
+    (mujoco-warp reads fields of the mujoco it was made for; mujoco 4.2.0 beside mujoco-warp 4.0.0 fails at the
+    first step on a missing ``MjModel.nefm0dof``). The gpu extra pins the pair it was tested with."""
+    release = tuple(int(part) for part in mujoco_version.split(".")[:2])
+    if release >= (4, 2) and tuple(int(part) for part in warp_version.split(".")[:2]) < (4, 2):
+        raise HaclError(
+            f"mujoco {mujoco_version} does not work with mujoco-warp {warp_version}: install the tested pair "
+            'with pip install -c constraints.txt -e ".[gpu]", or a mujoco-warp of the same release as mujoco'
+        )
+
+
 try:
     import mujoco_warp as mjw
     import warp as wp
 except ImportError as err:  # pragma: no cover - depends on the install
     raise HaclError(f'the warp backend needs the gpu extra: pip install -e ".[gpu]" ({err})') from err
+check_versions(mujoco.__version__, importlib.metadata.version("mujoco-warp"))
 
 log = logging.getLogger(__name__)
 
