@@ -22,5 +22,8 @@ from hacl.curricula import (  # noqa: F401  (importing a sampler registers it)
 from hacl.curricula.base import CURRICULA, Curriculum, make_curriculum
 from hacl.curricula.expansion import ExpansionConfig
 from hacl.curricula.grid import CommandGrid, GridConfig
+from hacl.curricula.plugins import load_plugins
+
+load_plugins()  # the samplers other packages declare (entry points), before any config is built from the registry
 
 __all__ = ["CURRICULA", "CommandGrid", "Curriculum", "ExpansionConfig", "GridConfig", "make_curriculum"]
