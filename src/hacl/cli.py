@@ -20,6 +20,7 @@ from hacl.errors import HaclError, TrainingInterrupted
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.selection import SelectConfig
 from hacl.evaluation.video import PlayConfig
+from hacl.experiments.definitions import ExperimentName
 from hacl.experiments.run import ExperimentConfig
 from hacl.experiments.surrogate import SurrogateComparisonConfig, run_comparison
 from hacl.training.config import PresetName
@@ -122,7 +123,7 @@ def export(
 
 
 def experiment(
-    name: Annotated[str, tyro.conf.Positional],
+    name: Annotated[ExperimentName, tyro.conf.Positional],
     config: Annotated[ExperimentConfig, tyro.conf.arg(name="")] = DEFAULT_EXPERIMENT,
 ) -> None:
     """Run a paper experiment (table2, table3, fig3, fig4, terrain, morphology) at a scale; reuses finished runs."""

@@ -10,13 +10,14 @@ import signal
 import subprocess
 import sys
 import time
+import typing
 from pathlib import Path
 
 import pytest
 
 from hacl.errors import HaclError, TrainingInterrupted
 from hacl.experiments import definitions
-from hacl.experiments.run import GROUP_BY, ExperimentConfig, run_experiment
+from hacl.experiments.run import ExperimentConfig, run_experiment
 from hacl.experiments.sweep import LocalEngine
 from hacl.training.config import TrainConfig, apply_preset
 
@@ -47,7 +48,11 @@ def test_every_experiment_runs_at_smoke_scale_and_writes_a_well_formed_table(nam
     with (out / "results.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == len(definitions.trials(name, "smoke", results))
-    groups = len(definitions.TERRAINS) if name == "terrain" else len({row[GROUP_BY[name]] for row in rows})
+    groups = (
+        len(definitions.TERRAINS)
+        if name == "terrain"
+        else len({row[definitions.EXPERIMENTS[name].group_by] for row in rows})
+    )
     assert len(body) == groups
     assert all(line.count("|") == width for line in body)
     assert (out / f"{name}.png").exists() and (out / "runs.json").exists()
@@ -224,3 +229,7 @@ def test_a_dry_run_lists_each_runs_state_and_trains_and_writes_nothing(tmp_path,
     listed = capsys.readouterr().out
     assert listed.count(": committed result (") == 1 and listed.count(": to train") == 4
     assert "4 run(s) to train: about" in listed  # the pace of the finished run
+
+
+def test_the_command_lines_experiment_names_are_the_experiments():
+    assert set(typing.get_args(definitions.ExperimentName)) == set(definitions.EXPERIMENTS)

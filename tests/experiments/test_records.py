@@ -9,7 +9,7 @@ from scipy import stats
 
 from hacl.curricula.base import curriculum_config
 from hacl.evaluation.statistics import NON_NEGATIVE, format_ci, over_seeds
-from hacl.experiments.definitions import TrialSpec
+from hacl.experiments.definitions import EXPERIMENTS, TrialSpec
 from hacl.experiments.records import run_record
 from hacl.experiments.tables import comparison_markdown, intervals_apart, switch_rule_markdown, verdict, welch
 
@@ -133,14 +133,16 @@ def test_the_default_switches_only_when_the_authors_reading_is_ahead_with_the_in
     assert intervals_apart([6.0, 6.2], [7.1]) is None
     default = [_hacl_run("hacl", s, vx, 1.0) for s, vx in enumerate((6.0, 6.2, 6.1))]
     close = [_hacl_run("hacl (authors' code)", s, vx, 1.0) for s, vx in enumerate((7.0, 7.2, 7.1))]
-    text = "\n".join(switch_rule_markdown(default + close))
+    text = "\n".join(switch_rule_markdown(default + close, EXPERIMENTS["table2"]))
     assert "vx at 7 m/s: `hacl (authors' code)` 6.85 to 7.35 (n=3), the default 5.85 to 6.35 (n=3): apart." in text
     assert text.endswith("The rule is not met, so the default stays.")  # success is level: no interval apart
     ahead = [_hacl_run("hacl (authors' code)", s, 7.1, x) for s, x in enumerate((1.0, 0.9, 1.0))]
     behind = [_hacl_run("hacl", s, 6.1, x) for s, x in enumerate((0.2, 0.3, 0.25))]
-    assert "\n".join(switch_rule_markdown(behind + ahead)).endswith("is ahead on both and becomes the default.")
-    assert switch_rule_markdown(default) == []
-    one_seed = "\n".join(switch_rule_markdown(default + ahead[:1]))
+    assert "\n".join(switch_rule_markdown(behind + ahead, EXPERIMENTS["table2"])).endswith(
+        "is ahead on both and becomes the default."
+    )
+    assert switch_rule_markdown(default, EXPERIMENTS["table2"]) == []
+    one_seed = "\n".join(switch_rule_markdown(default + ahead[:1], EXPERIMENTS["table2"]))
     assert "`hacl (authors' code)` 7.10 (n=1), the default" in one_seed and one_seed.endswith("needs two seeds.")
 
 

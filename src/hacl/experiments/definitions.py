@@ -1,7 +1,7 @@
 """The paper's experiments as lists of trials, at three scales, with the paper's numbers.
 
 Every run of a scale starts from one training preset (``hacl train --preset``: ``cpu`` for the scales a CPU
-runs, the paper's ``default`` for the paper's) and changes only what the experiment varies: the curriculum,
+runs, the ``paper`` preset for the paper's) and changes only what the experiment varies: the curriculum,
 the predictor, the bins, the terrains, the robot and the seed (plus the sizes the smoke scale shrinks).
 Trials are named by what distinguishes them, and their run folders live in one pool per scale
 (``<out>/runs/<scale>/<name>``), so experiments that need the same run share it: table3's GRU runs are
@@ -11,13 +11,15 @@ table2's HACL runs, fig3 reuses both.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from hacl.curricula.base import curriculum_config, curriculum_label, sampler_name
 from hacl.curricula.hacl import HACLConfig
 from hacl.envs.terrains import TERRAINS
+from hacl.errors import HaclError
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.experiments.sweep import Trial
 from hacl.training.config import CurriculumConfig, TrainConfig, apply_preset
@@ -191,44 +193,92 @@ class TrialSpec:
         return "_".join([*parts, f"seed{self.seed}"])
 
 
-def _seeded(scale: str, **kwargs) -> tuple[TrialSpec, ...]:
+def _seeded(scale: str, row: TrialSpec) -> tuple[TrialSpec, ...]:
+    """A row's trials at ``scale``: its seeds, and the scale's extra seeds where the row is one that gets them."""
     info = SCALES[scale]
-    extra = info.extra_seeds if TrialSpec(**kwargs).name.rsplit("_seed", 1)[0] in info.more_seeds else ()
-    return tuple(TrialSpec(seed=seed, **kwargs) for seed in (*info.seeds, *extra))
+    extra = info.extra_seeds if row.name.rsplit("_seed", 1)[0] in info.more_seeds else ()
+    return tuple(dataclasses.replace(row, seed=seed) for seed in (*info.seeds, *extra))
 
 
-def _specs(name: str, scale: str) -> tuple[TrialSpec, ...]:
-    if name == "table2":
-        return tuple(
-            s
-            for c in TABLE2_CURRICULA
-            for s in _seeded(
-                scale,
-                curriculum=c,
-                terrains=PROGRESSION_TERRAINS if sampler_name(c) == "terrain_progression" else ("flat",),
+@dataclass(frozen=True)
+class Experiment:
+    """One of the paper's experiments, whole: what it trains (a row of trials per :class:`TrialSpec`, seeded by the
+    scale), how its table groups and compares them, and the paper's numbers beside them. Adding a figure is one
+    entry of :data:`EXPERIMENTS`."""
+
+    title: str
+    rows: tuple[TrialSpec, ...]
+    """The experiment's rows at seed 0; each scale gives every row its seeds."""
+    group_by: str | None = "curriculum"
+    """The run record's field the table's rows are made of (None: the experiment has a table of its own)."""
+    reference: str | None = None
+    """The row every other row is compared with by Welch's t (the default HACL), if any."""
+    challenger: str | None = None
+    """The row that replaces the reference if the switch rule says so (Table II's authors'-code reading)."""
+    paper: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    """The paper's numbers per row (vx at 7 m/s, S, its label)."""
+    per_terrain: bool = False
+    """Whether the table reads each run per evaluation terrain (the terrain study)."""
+
+    def specs(self, scale: str) -> tuple[TrialSpec, ...]:
+        """Every trial of the experiment at ``scale``, row by row."""
+        return tuple(spec for row in self.rows for spec in _seeded(scale, row))
+
+    def spec_of(self, trial_name: str, scale: str) -> TrialSpec:
+        return next(s for s in self.specs(scale) if s.name == trial_name)
+
+
+ExperimentName = Literal["table2", "table3", "fig3", "fig4", "terrain", "morphology"]
+"""The names of :data:`EXPERIMENTS` (the command line's choices)."""
+EXPERIMENTS: dict[ExperimentName, Experiment] = {
+    "table2": Experiment(
+        "Table II: every curriculum, Go1 flat, commanded 7 m/s: achieved velocity, S, CoT, success",
+        tuple(
+            TrialSpec(
+                curriculum=c, terrains=PROGRESSION_TERRAINS if sampler_name(c) == "terrain_progression" else ("flat",)
             )
-        )
-    if name == "table3":
-        return tuple(s for p in PREDICTORS for s in _seeded(scale, curriculum=HACLConfig(predictor=p)))
-    if name == "fig3":
-        return tuple(s for c in ("hacl", "grid_adaptive") for s in _seeded(scale, curriculum=curriculum_config(c)))
-    if name == "fig4":
-        return tuple(s for bins in BIN_COUNTS.values() for s in _seeded(scale, bins=bins))
-    if name == "terrain":
-        return _seeded(scale, terrains=TERRAINS, evaluate_terrains=("all",))
-    if name == "morphology":
-        return tuple(s for robot in ROBOTS for s in _seeded(scale, robot=robot))
-    raise KeyError(name)
-
-
-EXPERIMENTS = {
-    "table2": "Table II: every curriculum, Go1 flat, commanded 7 m/s: achieved velocity, S, CoT, success",
-    "table3": "Table III: HACL with rnn / lstm / gru / cnn / mlp reward predictors",
-    "fig3": "Fig. 3: curriculum range expansion (vx_max, vy_max, wz_max over iterations), HACL and grid_adaptive",
-    "fig4": "Fig. 4: HACL with 250 / 1000 / 4000 / 6000 command bins",
-    "terrain": "Terrain table: HACL trained on the mixed terrains, evaluated on each",
-    "morphology": "Morphology: the same pipeline on Go1, Go2 and Mini Cheetah",
+            for c in TABLE2_CURRICULA
+        ),
+        reference="hacl",
+        challenger=HACL_READINGS["bump"],
+        paper=PAPER_TABLE2,
+    ),
+    "table3": Experiment(
+        "Table III: HACL with rnn / lstm / gru / cnn / mlp reward predictors",
+        tuple(TrialSpec(curriculum=HACLConfig(predictor=p)) for p in PREDICTORS),
+        group_by="predictor",
+        reference="gru",
+        paper=PAPER_TABLE3,
+    ),
+    "fig3": Experiment(
+        "Fig. 3: curriculum range expansion (vx_max, vy_max, wz_max over iterations), HACL and grid_adaptive",
+        tuple(TrialSpec(curriculum=curriculum_config(c)) for c in ("hacl", "grid_adaptive")),
+    ),
+    "fig4": Experiment(
+        "Fig. 4: HACL with 250 / 1000 / 4000 / 6000 command bins",
+        tuple(TrialSpec(bins=bins) for bins in BIN_COUNTS.values()),
+        group_by="bins",
+    ),
+    "terrain": Experiment(
+        "Terrain table: HACL trained on the mixed terrains, evaluated on each",
+        (TrialSpec(terrains=TERRAINS, evaluate_terrains=("all",)),),
+        group_by=None,
+        per_terrain=True,
+    ),
+    "morphology": Experiment(
+        "Morphology: the same pipeline on Go1, Go2 and Mini Cheetah",
+        tuple(TrialSpec(robot=robot) for robot in ROBOTS),
+        group_by="robot",
+    ),
 }
+"""The paper's experiments by name (``hacl experiment NAME``)."""
+
+
+def experiment(name: str) -> Experiment:
+    """The experiment called ``name``; an unknown name is one line naming the known ones."""
+    if name not in EXPERIMENTS:
+        raise HaclError(f"unknown experiment '{name}' (known: {', '.join(EXPERIMENTS)})")
+    return EXPERIMENTS[name]
 
 
 def trials(
@@ -248,7 +298,9 @@ def trials(
     config = SCALES[scale]
     archive = Path(out).absolute() / "runs" / scale
     pool = (Path(runs).absolute() if runs is not None else Path(out).absolute() / "runs") / scale
-    specs = sorted(_specs(name, scale), key=lambda each: each.seed)  # stable: rows keep their order within a seed
+    specs = sorted(
+        experiment(name).specs(scale), key=lambda each: each.seed
+    )  # stable: rows keep their order within a seed
     return [
         Trial(
             trial_spec.name,
@@ -294,7 +346,3 @@ def trial_config(
         log_dir=pool,
         run_name=trial_spec.name,
     ).resolved()
-
-
-def spec_of(trial_name: str, name: str, scale: str) -> TrialSpec:
-    return next(s for s in _specs(name, scale) if s.name == trial_name)

@@ -42,7 +42,7 @@ from hacl.experiments.sweep import (
     say,
     trained_at,
 )
-from hacl.experiments.tables import GROUP_BY, REFERENCE, grouped, headline_markdown, table_markdown
+from hacl.experiments.tables import grouped, headline_markdown, table_markdown
 from hacl.plotting import series, write_csv
 from hacl.provenance import commit, distinct_commits
 from hacl.serialization import portable
@@ -112,8 +112,7 @@ class ExperimentConfig:
 def run_experiment(name: str, config: ExperimentConfig) -> Path | None:
     """Run (or finish) experiment ``name`` and write its results folder; returns that folder (None for a dry
     run, which only lists the runs)."""
-    if name not in definitions.EXPERIMENTS:
-        raise HaclError(f"unknown experiment '{name}' (known: {', '.join(definitions.EXPERIMENTS)})")
+    experiment = definitions.experiment(name)
     trials = definitions.trials(
         name, config.scale, config.out, config.threads_per_trial, config.device, config.backend, config.runs
     )
@@ -148,7 +147,7 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path | None:
     if len(done) < len(trials):
         table += pending_markdown(name, config.scale, [t for t in trials if not is_done(t)], len(trials))
     (out / "table.md").write_text(table)
-    if name in REFERENCE:
+    if experiment.reference is not None:
         (out / "headline.md").write_text(headline_markdown(name, rows, len(trials)))
     plot_experiment(name, histories, rows, out)
     runs = {
@@ -217,10 +216,11 @@ def _named(trials: list[Trial], waiting: list[Trial], names: tuple[str, ...], na
 
 def pending_markdown(name: str, scale: str, pending: list[Trial], total: int) -> str:
     """How many runs each row still waits for (rows with none done are absent from the table above)."""
-    key = GROUP_BY.get(name)
+    experiment = definitions.experiment(name)
+    key = experiment.group_by
     counts: dict[str, int] = defaultdict(int)
     for trial in pending:
-        trial_spec = definitions.spec_of(trial.name, name, scale)
+        trial_spec = experiment.spec_of(trial.name, scale)
         if key == "curriculum":
             group = definitions.row_label(trial_spec.curriculum)
         elif key == "predictor":
@@ -247,7 +247,7 @@ def _outcome(trial: Trial, outcomes: dict[str, Outcome]) -> dict[str, Any]:
 
 def trial_record(name: str, scale: str, trial: Trial, history: list[dict[str, float]]) -> RunRecord:
     """One run's record, from its trial_spec and ``eval.json``."""
-    trial_spec = definitions.spec_of(trial.name, name, scale)
+    trial_spec = definitions.experiment(name).spec_of(trial.name, scale)
     bins = int(np.prod(trial.train.grid.bins))
     return run_record(
         trial.name, trial_spec, evaluation_of(trial), history, bins, definitions.row_label(trial_spec.curriculum)
@@ -259,7 +259,7 @@ def plot_experiment(name: str, histories: dict[str, list[dict[str, float]]], row
     if not rows:
         return
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4))
-    key = GROUP_BY.get(name, "curriculum")
+    key = definitions.experiment(name).group_by or "curriculum"
     curves: dict[Any, list[np.ndarray]] = defaultdict(list)
     for row in rows:
         curves[getattr(row, key)].append(series(histories[row.run], "curriculum/vx_max"))

@@ -26,18 +26,12 @@ from hacl.experiments import definitions
 from hacl.experiments.records import BOX_AT, RunRecord
 from hacl.training.config import TrainConfig
 
-GROUP_BY = {"table2": "curriculum", "table3": "predictor", "fig3": "curriculum", "fig4": "bins", "morphology": "robot"}
-"""The record field each experiment's rows are made of."""
-REFERENCE = {"table2": "hacl", "table3": "gru"}
-"""The row every other row is compared with: the default HACL (its GRU predictor in Table III)."""
 AT_SEVEN: tuple[tuple[str, str, Bounds], ...] = (
     ("vx at 7 m/s", "vx_achieved", UNBOUNDED),
     ("success at 7 m/s", "success", (-1.0, 1.0)),
 )
 """What the comparisons at 7 m/s weigh: (how the table names it, the tracking field, the range of a difference of
 two rows' means, which the difference's interval is clipped to)."""
-CHALLENGER = definitions.HACL_READINGS["bump"]
-"""Table II's row that replaces the default HACL if it is ahead by the switch rule (``intervals_apart``)."""
 
 
 def grouped(records: list[RunRecord], key: str) -> dict[Any, list[RunRecord]]:
@@ -64,12 +58,13 @@ def table_markdown(
     """``example``: one trial's config (the sizes every run shares); ``commits``: what the runs trained at;
     ``failed``: the sweep's failed outcomes (name and error)."""
     info = definitions.SCALES[scale]
+    experiment = definitions.experiment(name)
     seeds = sorted({*info.seeds, *info.extra_seeds})
     trained_at_line = f"Runs trained at commit(s) {', '.join(commits)}. " if commits else ""
     if info.planned_at:
         trained_at_line += f"Rows and seeds fixed before the runs at commit {info.planned_at}. "
     lines = [
-        f"# {definitions.EXPERIMENTS[name]}",
+        f"# {experiment.title}",
         "",
         f"Scale `{scale}`: {info.description} (preset `{info.preset}`: {example.env.num_envs} envs, "
         f"{'-'.join(map(str, example.policy.hidden_dims))} MLPs, {info.iterations} iterations, seeds {seeds}). "
@@ -86,13 +81,13 @@ def table_markdown(
         "time summed over resumes (it depends on what else ran on the machine; evaluation not included).",
         "",
     ]
-    if name in GROUP_BY:
-        lines += _main_table(name, rows) + tracking_markdown(rows, GROUP_BY[name])
-    if name in REFERENCE:
-        lines += comparison_markdown(rows, GROUP_BY[name], REFERENCE[name])
-    if name == "table2":
-        lines += switch_rule_markdown(rows)
-    if name == "terrain":
+    if experiment.group_by is not None:
+        lines += _main_table(experiment, rows) + tracking_markdown(rows, experiment.group_by)
+    if experiment.reference is not None:
+        lines += comparison_markdown(rows, experiment.group_by, experiment.reference)
+    if experiment.challenger is not None:
+        lines += switch_rule_markdown(rows, experiment)
+    if experiment.per_terrain:
         lines += _terrain_table(rows)
     if failed:
         lines += ["", "## Failed runs (after one retry)", ""] + [f"- `{o.name}`: {o.error}" for o in failed]
@@ -117,8 +112,8 @@ def headline_markdown(name: str, rows: list[RunRecord], total: int) -> str:
     """The README's results table, so that the README quotes the table's own numbers: per row its seeds, vx
     and success at 6 and 7 m/s, the paper's vx at 7, the drift at 4 m/s and the 1 m/s bar (mean ± 95 % CI
     over seeds, as :func:`over_seeds` writes them), and how many of the ``total`` runs are in it."""
-    key = GROUP_BY[name]
-    paper = {"table2": definitions.PAPER_TABLE2, "table3": definitions.PAPER_TABLE3}[name]
+    experiment = definitions.experiment(name)
+    key, paper = experiment.group_by, experiment.paper
     lines = [
         f"| {key} | seeds | vx at 6 m/s (while up) | success at 6 (%) | vx at 7 m/s (while up) | success at 7 (%) "
         "| paper: vx at 7 "
@@ -141,9 +136,8 @@ def headline_markdown(name: str, rows: list[RunRecord], total: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _main_table(name: str, rows: list[RunRecord]) -> list[str]:
-    key = GROUP_BY[name]
-    paper = {"table2": definitions.PAPER_TABLE2, "table3": definitions.PAPER_TABLE3}.get(name, {})
+def _main_table(experiment: definitions.Experiment, rows: list[RunRecord]) -> list[str]:
+    key, paper = experiment.group_by, experiment.paper
     lines = [
         f"| {key} | vx at 7 (paper) | vx at 7 (while up) | success at 7 | vx at 6 (while up) | success at 6 "
         "| top speed | drift at 4 (m) | S (paper) | S | CoT | "
@@ -304,17 +298,18 @@ def _interval(values: list[float]) -> str:
     return f"{low:.2f} to {high:.2f} (n={n})"
 
 
-def switch_rule_markdown(rows: list[RunRecord]) -> list[str]:
-    """The rule that decides the default reading of eq. 7, applied to the runs at hand: the authors'-code
-    reading replaces the default if at 7 m/s it is ahead on achieved vx and on success, the two rows' 95 %
-    intervals apart."""
-    groups = grouped(rows, GROUP_BY["table2"])
-    default, challenger = groups.get(REFERENCE["table2"], []), groups.get(CHALLENGER, [])
+def switch_rule_markdown(rows: list[RunRecord], experiment: definitions.Experiment) -> list[str]:
+    """The rule that decides the default reading of eq. 7, applied to the runs at hand: the experiment's
+    challenger (the authors'-code reading) replaces its reference if at 7 m/s it is ahead on achieved vx and on
+    success, the two rows' 95 % intervals apart."""
+    groups = grouped(rows, experiment.group_by)
+    reference, challenger_name = experiment.reference, experiment.challenger
+    default, challenger = groups.get(reference, []), groups.get(challenger_name, [])
     if not default or not challenger:
         return []
     lines = [
         "",
-        f"## Which reading of eq. 7 is the default: `{CHALLENGER}` against `{REFERENCE['table2']}`",
+        f"## Which reading of eq. 7 is the default: `{challenger_name}` against `{reference}`",
         "",
         "The rule, fixed before the runs: the authors'-code reading becomes the default if at 7 m/s it is ahead on "
         "achieved vx and on success with the two rows' 95 % intervals over seeds apart.",
@@ -326,11 +321,11 @@ def switch_rule_markdown(rows: list[RunRecord]) -> list[str]:
         apart = intervals_apart(ours, theirs)
         decisions.append(apart)
         judged = {None: "no interval yet (a row has fewer than two seeds)", True: "apart", False: "not apart"}[apart]
-        lines.append(f"- {what}: `{CHALLENGER}` {_interval(theirs)}, the default {_interval(ours)}: {judged}.")
+        lines.append(f"- {what}: `{challenger_name}` {_interval(theirs)}, the default {_interval(ours)}: {judged}.")
     if None in decisions:
         outcome = "Not decided yet: each row needs two seeds."
     elif all(decisions):
-        outcome = f"The rule is met: `{CHALLENGER}` is ahead on both and becomes the default."
+        outcome = f"The rule is met: `{challenger_name}` is ahead on both and becomes the default."
     else:
         outcome = "The rule is not met, so the default stays."
     return [*lines, "", outcome]
