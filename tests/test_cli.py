@@ -135,3 +135,11 @@ def test_output_into_a_pipe_whose_reader_left_ends_quietly():
     finally:
         os.close(writer)
     assert result.returncode == 141 and result.stderr == ""
+
+
+def test_an_old_spelling_of_an_option_still_works_with_a_notice(capsys):
+    from hacl.cli import _renamed
+
+    assert _renamed(["play", "runs/x", "--overwrite", "--vx", "6"]) == ["play", "runs/x", "--force", "--vx", "6"]
+    assert capsys.readouterr().err == "hacl: note: play --overwrite is now --force\n"
+    assert _renamed(["export", "runs/x", "--overwrite"]) == ["export", "runs/x", "--overwrite"]  # not export's

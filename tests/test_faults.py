@@ -207,7 +207,7 @@ def test_round_two_faults_are_one_line_nonzero_and_touch_nothing(finished_run):
         (["eval", str(root / "truncated")], "not a readable hacl checkpoint"),
         (["train", "--resume", str(root / "truncated"), "--iterations", "5"], "not a readable hacl checkpoint"),
         (["play", run, "--video", str(root / "run" / "report.md")], "must end in .mp4 or .gif"),
-        (["play", run, "--video", str(root / "earlier.mp4")], "--overwrite"),
+        (["play", run, "--video", str(root / "earlier.mp4")], "pass --force to replace it"),
     ]
     _assert_each_is_one_line_and_touches_nothing(root, cases)
     assert not (root / "new_export").exists()

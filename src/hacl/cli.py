@@ -339,7 +339,7 @@ def train(args: list[str]) -> None:
         for bar in bars:
             bar.close()
     print(f"run folder: {run_dir}  (report.md, training.png, checkpoints/last.pt, config.yaml, TensorBoard events)")
-    print(f"next: hacl eval {run_dir}  |  hacl play {run_dir} --vx 1 --video go1.mp4")
+    print(f"next: hacl eval {run_dir}  |  hacl play {run_dir} --vx 1 --video {Path(run_dir).name}.mp4")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -350,7 +350,25 @@ def main(argv: list[str] | None = None) -> int:
         return 141  # 128 + SIGPIPE, as a shell reports a writer whose reader left
 
 
+RENAMED = {("play", "--overwrite"): "--force"}
+"""Old spellings of an option (by subcommand) that still work, with a one-line notice, now that every subcommand
+names one thing one way."""
+
+
+def _renamed(args: list[str]) -> list[str]:
+    """``args`` with every old spelling of an option replaced by its name, saying so once each on stderr."""
+    command = args[0] if args else ""
+    out = []
+    for arg in args:
+        new = RENAMED.get((command, arg))
+        if new is not None:
+            print(f"hacl: note: {command} {arg} is now {new}", file=sys.stderr)
+        out.append(new or arg)
+    return out
+
+
 def _dispatch(args: list[str]) -> int:
+    args = _renamed(args)
     try:
         if args[:1] == ["train"]:
             train(args[1:])

@@ -59,7 +59,7 @@ class PlayConfig:
     """Frames per second, rounded to a whole number of control steps (at 50 Hz: 50, 25, 16.7, 12.5, ...) so that
     the video plays in real time."""
     checkpoint: str = "last.pt"
-    overwrite: bool = False
+    force: bool = False
     """Replace a video that is already at ``video`` (otherwise it is refused, and kept)."""
     viewer: bool = False
     """Show the rollout live in MuJoCo's interactive viewer, in real time (needs a display; closing the window
@@ -81,8 +81,8 @@ class PlayConfig:
                 raise HaclError(f"play: cannot write the video {self.video}: {blocker or self.video} is in the way")
             if self.video.suffix.lower() not in VIDEO_FORMATS:
                 raise HaclError(f"play: --video must end in {' or '.join(VIDEO_FORMATS)}, got {self.video.name}")
-            if self.video.exists() and not self.overwrite:
-                raise HaclError(f"play: {self.video} exists: pass --overwrite to replace it")
+            if self.video.exists() and not self.force:
+                raise HaclError(f"play: {self.video} exists: pass --force to replace it")
         if (
             self.viewer
             and sys.platform.startswith("linux")
