@@ -297,3 +297,14 @@ def test_fields_left_to_the_robot_take_its_values_and_a_config_value_wins():
     assert with_robot_defaults(left, go1).joint_damping == 0.0  # None: the robot's, the model's for the others
     assert with_robot_defaults(left, cheetah).joint_damping == "model"
     assert with_robot_defaults(dataclasses.replace(left, joint_damping="model"), go1).joint_damping == "model"
+
+
+def test_randomised_joint_friction_reaches_the_physics_and_the_teachers_observation():
+    randomization = RandomizationConfig(joint_friction=(0.5, 1.5))
+    env = LocomotionEnv(dataclasses.replace(QUIET, num_envs=4, randomization=randomization))
+    friction = env.physics.expand("dof_frictionloss")[:, env.leg_dofs]
+    factor = env.parameters[:, -1]
+    assert env.extrinsics_names[-1] == "joint_friction" and env.observations["extrinsics"].shape == (4, 14)
+    assert np.allclose(friction, 0.2 * factor[:, None]) and len(np.unique(factor)) == 4 and np.all(factor >= 0.5)
+    assert np.allclose(env.observations["extrinsics"][:, -1], factor)
+    assert LocomotionEnv(QUIET).observations["extrinsics"].shape == (2, 13)  # off: the layout as before

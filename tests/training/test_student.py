@@ -80,3 +80,19 @@ def test_a_student_driven_iteration_trains_only_the_student_on_its_own_rollout()
     assert "loss/surrogate" in ppo and "episode/length_s" in ppo and not any(k.startswith("dagger/") for k in ppo)
     assert "dagger/student/latent_mse" in dagger and "dagger/episode/length_s" in dagger
     assert not any(k.startswith(("loss/", "episode/", "student/")) for k in dagger)
+
+
+def test_a_teacher_that_observes_the_joint_friction_trains_and_loads_without_an_env(tmp_path):
+    from hacl.envs.randomization import RandomizationConfig
+    from hacl.training.config import apply_preset
+    from hacl.training.policies import load_policies
+    from hacl.training.runs import run_training
+
+    base = apply_preset(TrainConfig(), "cpu")
+    env = dataclasses.replace(base.env, num_envs=16, randomization=RandomizationConfig(joint_friction=(0.9, 1.1)))
+    config = dataclasses.replace(
+        base, env=env, policy=PolicyConfig(hidden_dims=(16,)), iterations=1, log_dir=tmp_path, run_name="friction"
+    )
+    run_dir = run_training(config)
+    policies = load_policies(run_dir / "checkpoints" / "last.pt")
+    assert policies.teacher.encoder[0].in_features == 14

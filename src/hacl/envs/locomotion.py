@@ -32,7 +32,7 @@ from hacl.envs.heading import heading_correction, wrap_angle, yaw_angle
 from hacl.envs.model import build_model, leg_dofs
 from hacl.envs.motors import make_motors
 from hacl.envs.physics import make_physics
-from hacl.envs.randomization import COLUMN, COM_OFFSET, PRIVILEGED_PARAMETERS, sample_parameters
+from hacl.envs.randomization import COLUMN, COM_OFFSET, parameter_names, sample_parameters
 from hacl.envs.terrain_layout import TerrainLayout
 from hacl.envs.training_terms import TrainingTerm
 from hacl.errors import HaclError
@@ -208,6 +208,9 @@ class LocomotionEnv:
         self.gainprm[ids, :, 0] = kp[:, None]
         self.biasprm[ids, :, 1] = -kp[:, None]
         self.biasprm[ids, :, 2] = -kd[:, None]
+        if self.config.randomization.joint_friction is not None:
+            friction = self.physics.expand("dof_frictionloss")  # the model's value in every env until written
+            friction[np.ix_(ids, self.leg_dofs)] = self.model.dof_frictionloss[self.leg_dofs] * p[:, -1:]
         self.physics.set_const(ids)
 
     # ------------------------------------------------------------------ stepping
@@ -444,7 +447,7 @@ class LocomotionEnv:
     @property
     def extrinsics_names(self) -> tuple[str, ...]:
         """What the teacher's encoder sees: true base velocity and every randomised parameter."""
-        return ("lin_vel_x", "lin_vel_y", "lin_vel_z", *PRIVILEGED_PARAMETERS)
+        return ("lin_vel_x", "lin_vel_y", "lin_vel_z", *parameter_names(self.config.randomization))
 
     @property
     def privileged_names(self) -> tuple[str, ...]:

@@ -82,7 +82,7 @@ class PolicyConfig:
     obs_normalization: bool = True
     """Normalise the actor's and the critic's inputs by running mean and std (rsl-rl's)."""
     encoder_hidden_dims: tuple[int, ...] = (64, 32)
-    """The teacher's privileged encoder e(extrinsics) (13 inputs)."""
+    """The teacher's privileged encoder e(extrinsics) (13 inputs; 14 with the joint friction randomised)."""
     latent_dim: int = 8
     """Size of the privileged latent z_t the student infers."""
 

@@ -10,14 +10,17 @@ import torch
 from tensordict import TensorDict
 
 from hacl.envs.observations import POLICY_DIM
-from hacl.envs.randomization import PRIVILEGED_PARAMETERS
+from hacl.envs.randomization import parameter_names
 from hacl.robots import NUM_JOINTS
 from hacl.training.config import TrainConfig
 from hacl.training.models import StudentPolicy, TeacherActor, adaptation_module
 from hacl.training.run_folder import config_from_checkpoint, load_checkpoint, restoring
 from hacl.training.trainer import rsl_rl_config
 
-EXTRINSICS_DIM = 3 + len(PRIVILEGED_PARAMETERS)
+
+def extrinsics_dim(config: TrainConfig) -> int:
+    """The teacher's privileged inputs: the base velocity and every randomised parameter of the config's env."""
+    return 3 + len(parameter_names(config.env.randomization))
 
 
 @dataclass
@@ -45,8 +48,8 @@ def example_observations(config: TrainConfig, n: int = 1) -> TensorDict:
     """Zero observations with the shapes a policy of this config takes (for building and export)."""
     groups = {
         "policy": POLICY_DIM,
-        "extrinsics": EXTRINSICS_DIM,
-        "privileged": POLICY_DIM + EXTRINSICS_DIM,
+        "extrinsics": extrinsics_dim(config),
+        "privileged": POLICY_DIM + extrinsics_dim(config),
         "history": config.env.history_length * POLICY_DIM,
     }
     return TensorDict({k: torch.zeros(n, d) for k, d in groups.items()}, batch_size=[n])
