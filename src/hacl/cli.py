@@ -148,14 +148,16 @@ COMMANDS = {
     "export": export,
     "experiment": experiment,
 }
-TRAIN_HELP = """usage: hacl train [--preset {cpu,gpu,paper}] [--resume RUN] [--curriculum NAME] [options]
+TRAIN_HELP = """usage: hacl train [--preset {cpu,cpu-motors,gpu,paper}] [--resume RUN] [--curriculum NAME] [options]
 
 Train a policy with PPO and the curriculum in the loop: a run folder with config.yaml, checkpoints,
 TensorBoard events, report.md and training.png.
 
 main options:
-  --preset {cpu,gpu,paper}  a recipe at a size. cpu: the recipe that reaches the paper's speeds, 1024 envs and
-                            256-128-64 MLPs (2 cores: ~2.5-3 s an iteration); gpu: the same recipe at the
+  --preset {cpu,cpu-motors,gpu,paper}
+                            a recipe at a size. cpu: the recipe that reaches the paper's speeds, 1024 envs and
+                            256-128-64 MLPs (2 cores: ~2.5-3 s an iteration); cpu-motors: the same within the
+                            motors' torque-speed lines, joint friction randomised; gpu: the same recipe at the
                             paper's 4096 envs and 512-256-128 on CUDA and MuJoCo Warp; paper: the paper's
                             setup as printed. Default: gpu where torch sees CUDA, else cpu.
   --resume RUN              continue the run folder RUN from its last checkpoint, exactly (only --iterations,

@@ -29,6 +29,7 @@ HEADER = {
     "fig3": "| curriculum |",
     "fig4": "| bins |",
     "terrain": "| terrain |",
+    "motors": "| curriculum |",
     "morphology": "| robot |",
 }
 
@@ -233,3 +234,14 @@ def test_a_dry_run_lists_each_runs_state_and_trains_and_writes_nothing(tmp_path,
 
 def test_the_command_lines_experiment_names_are_the_experiments():
     assert set(typing.get_args(definitions.ExperimentName)) == set(definitions.EXPERIMENTS)
+
+
+def test_the_motors_experiment_trains_the_two_fastest_rows_within_their_motors_beside_them_without(tmp_path):
+    trials = {t.name: t for t in definitions.trials("motors", "hour", tmp_path, runs=tmp_path / "pool")}
+    within = [t for name, t in trials.items() if name.endswith(("_motors_seed0", "_motors_seed1"))]
+    assert len(within) == 4
+    for trial in within:
+        assert trial.train.env.motor.envelope == "dc" and trial.train.env.randomization.joint_friction == (0.9, 1.1)
+    assert trials["go1_grid_adaptive_seed0"].train.env.motor.envelope == "clip"  # Table II's own run, shared
+    spec = definitions.EXPERIMENTS["motors"].spec_of("go1_hacl-gru-bump_motors_seed1", "hour")
+    assert spec.row == "hacl (authors' code), within its motors"

@@ -73,3 +73,11 @@ def test_the_initial_action_noise_is_the_robots_unless_the_command_line_sets_it(
     assert init_std("--env.robot", "mini_cheetah", "--policy.init-std", "0.8") == 0.8
     with pytest.raises(HaclError, match=r"policy\.init_std must be positive"):
         init_std("--policy.init-std", "0")
+
+
+def test_cpu_motors_is_the_cpu_recipe_within_the_motors_torque_speed_lines():
+    motors, cpu = apply_preset(TrainConfig(), "cpu-motors"), apply_preset(TrainConfig(), "cpu")
+    assert motors.env.motor.envelope == "dc" and cpu.env.motor.envelope == "clip"
+    assert motors.env.randomization.joint_friction == (0.9, 1.1) and cpu.env.randomization.joint_friction is None
+    same_env = dataclasses.replace(motors.env, motor=cpu.env.motor, randomization=cpu.env.randomization)
+    assert dataclasses.replace(motors, env=same_env, preset="cpu") == cpu  # nothing else differs

@@ -22,7 +22,7 @@ from hacl.envs.terrains import TERRAINS
 from hacl.errors import HaclError
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.experiments.sweep import Trial
-from hacl.training.config import CurriculumConfig, TrainConfig, apply_preset
+from hacl.training.config import CurriculumConfig, TrainConfig, apply_preset, within_motors
 
 
 @dataclass(frozen=True)
@@ -175,6 +175,14 @@ class TrialSpec:
     terrains: tuple[str, ...] = ("flat",)
     seed: int = 0
     evaluate_terrains: tuple[str, ...] = ("flat",)
+    within_motors: bool = False
+    """Train within the motors' torque-speed lines, joint friction randomised (the ``cpu-motors`` recipe's change
+    to its scale's preset); False: the paper's torque clip."""
+
+    @property
+    def row(self) -> str:
+        """The table row the trial belongs to: its curriculum's row, and whether it trained within its motors."""
+        return row_label(self.curriculum) + (", within its motors" if self.within_motors else "")
 
     @property
     def predictor(self) -> str:
@@ -190,6 +198,8 @@ class TrialSpec:
             parts.append("bins" + "x".join(map(str, self.bins)))
         if self.terrains != ("flat",):
             parts.append("mixed" if set(self.terrains) == set(TERRAINS) else "-".join(self.terrains))
+        if self.within_motors:
+            parts.append("motors")
         return "_".join([*parts, f"seed{self.seed}"])
 
 
@@ -228,7 +238,7 @@ class Experiment:
         return next(s for s in self.specs(scale) if s.name == trial_name)
 
 
-ExperimentName = Literal["table2", "table3", "fig3", "fig4", "terrain", "morphology"]
+ExperimentName = Literal["table2", "table3", "fig3", "fig4", "terrain", "motors", "morphology"]
 """The names of :data:`EXPERIMENTS` (the command line's choices)."""
 EXPERIMENTS: dict[ExperimentName, Experiment] = {
     "table2": Experiment(
@@ -264,6 +274,15 @@ EXPERIMENTS: dict[ExperimentName, Experiment] = {
         (TrialSpec(terrains=TERRAINS, evaluate_terrains=("all",)),),
         group_by=None,
         per_terrain=True,
+    ),
+    "motors": Experiment(
+        "Within the motors: the two fastest Table II rows trained within their motors' torque-speed lines, beside "
+        "the same rows with the paper's torque clip",
+        tuple(
+            TrialSpec(curriculum=c, within_motors=within)
+            for within in (True, False)
+            for c in (HACLConfig(weight_rule="bump"), curriculum_config("grid_adaptive"))
+        ),
     ),
     "morphology": Experiment(
         "Morphology: the same pipeline on Go1, Go2 and Mini Cheetah",
@@ -320,6 +339,8 @@ def trial_config(
     """The scale's preset with only what ``trial_spec`` varies changed (and the smoke scale's sizes)."""
     config = SCALES[scale]
     base = apply_preset(TrainConfig(), config.preset)
+    if trial_spec.within_motors:
+        base = within_motors(base)
     env = dataclasses.replace(
         base.env,
         robot=trial_spec.robot,

@@ -222,7 +222,7 @@ def pending_markdown(name: str, scale: str, pending: list[Trial], total: int) ->
     for trial in pending:
         trial_spec = experiment.spec_of(trial.name, scale)
         if key == "curriculum":
-            group = definitions.row_label(trial_spec.curriculum)
+            group = trial_spec.row
         elif key == "predictor":
             group = trial_spec.predictor
         else:
@@ -249,9 +249,7 @@ def trial_record(name: str, scale: str, trial: Trial, history: list[dict[str, fl
     """One run's record, from its trial_spec and ``eval.json``."""
     trial_spec = definitions.experiment(name).spec_of(trial.name, scale)
     bins = int(np.prod(trial.train.grid.bins))
-    return run_record(
-        trial.name, trial_spec, evaluation_of(trial), history, bins, definitions.row_label(trial_spec.curriculum)
-    )
+    return run_record(trial.name, trial_spec, evaluation_of(trial), history, bins, trial_spec.row)
 
 
 def plot_experiment(name: str, histories: dict[str, list[dict[str, float]]], rows: list[RunRecord], out: Path) -> None:

@@ -16,10 +16,11 @@ from hacl.curricula.base import sampler_name
 from hacl.curricula.grid import GridConfig
 from hacl.curricula.hacl import HACLConfig
 from hacl.envs.config import EnvConfig, with_robot_defaults
+from hacl.envs.motors import MotorConfig
 from hacl.errors import HaclError
 from hacl.robots import get_robot
 
-PresetName = Literal["cpu", "gpu", "paper"]
+PresetName = Literal["cpu", "cpu-motors", "gpu", "paper"]
 """The names of :data:`PRESETS`."""
 
 
@@ -261,6 +262,15 @@ def _cpu_size(config: TrainConfig) -> TrainConfig:
     return dataclasses.replace(config, env=env, policy=dataclasses.replace(config.policy, hidden_dims=(256, 128, 64)))
 
 
+def within_motors(config: TrainConfig) -> TrainConfig:
+    """The motors as a robot has them: each joint's DC torque-speed line in place of the torque clip, and its dry
+    friction drawn per episode (x 0.9-1.1, mujoco_playground's Go1 range) and observed by the teacher
+    (docs/environment.md)."""
+    randomization = dataclasses.replace(config.env.randomization, joint_friction=(0.9, 1.1))
+    env = dataclasses.replace(config.env, motor=MotorConfig(envelope="dc"), randomization=randomization)
+    return dataclasses.replace(config, env=env)
+
+
 def _gpu_size(config: TrainConfig) -> TrainConfig:
     """The paper's 4096 envs and 512-256-128 MLPs, PPO on CUDA and the physics on MuJoCo Warp."""
     return dataclasses.replace(config, env=dataclasses.replace(config.env, backend="warp"), device="cuda")
@@ -268,10 +278,12 @@ def _gpu_size(config: TrainConfig) -> TrainConfig:
 
 PRESETS: dict[PresetName, Callable[[TrainConfig], TrainConfig]] = {
     "cpu": lambda config: _cpu_size(_fast_recipe(config)),
+    "cpu-motors": lambda config: _cpu_size(within_motors(_fast_recipe(config))),
     "gpu": lambda config: _gpu_size(_fast_recipe(config)),
     "paper": lambda config: config,
 }
-"""A recipe at a size. cpu: the fast recipe at 2-core size; gpu: the fast recipe at the paper's size on a GPU;
+"""A recipe at a size. cpu: the fast recipe at 2-core size; cpu-motors: the same within the motors' torque-speed
+lines, with the joint friction randomised; gpu: the fast recipe at the paper's size on a GPU;
 paper: the paper's setup as it prints it (4096 envs, 512-256-128, none of the recipe's additions)."""
 
 
