@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -163,6 +164,18 @@ def save_checkpoint(state: dict[str, Any], path: Path) -> None:
         tmp.unlink(missing_ok=True)
         reason = getattr(err, "strerror", None) or str(err).splitlines()[0]
         raise HaclError(f"could not save {path} ({reason}); the previous checkpoint is kept") from None
+
+
+def copy_checkpoint(source: Path, path: Path) -> None:
+    """``source``'s bytes at ``path`` (the latest checkpoint as ``last.pt``: one serialisation, two names), through a
+    temporary file as :func:`save_checkpoint` writes."""
+    tmp = path.with_suffix(".tmp")
+    try:
+        shutil.copyfile(source, tmp)
+        tmp.replace(path)
+    except OSError as err:
+        tmp.unlink(missing_ok=True)
+        raise HaclError(f"could not save {path} ({err.strerror or err}); the previous checkpoint is kept") from None
 
 
 def load_checkpoint(path: Path) -> dict[str, Any]:

@@ -43,6 +43,7 @@ from hacl.training.run_folder import (
     CHECKPOINT_FORMAT,
     check_resumable,
     checkpoint_path,
+    copy_checkpoint,
     curriculum_for,
     iteration_name,
     load_checkpoint,
@@ -268,8 +269,9 @@ class Trainer:
                 if run_dir is not None and (
                     self.iteration % self.config.save_interval == 0 or stop or self.iteration == until
                 ):
-                    self.save(checkpoint_path(run_dir, iteration_name(self.iteration)))
-                    self.save(checkpoint_path(run_dir))
+                    saved = checkpoint_path(run_dir, iteration_name(self.iteration))
+                    self.save(saved)
+                    copy_checkpoint(saved, checkpoint_path(run_dir))
                 if stop:
                     break
         if writer is not None:
