@@ -82,6 +82,7 @@ def test_export_round_trip_matches_the_torch_policy(runs, tmp_path):
     assert max(info["max_abs_error_vs_torch"].values()) <= 1e-5
     sidecar = json.loads((tmp_path / "policy.json").read_text())
     assert len(sidecar["joint_names"]) == len(sidecar["default_pose"]) == 12 and sidecar["control_hz"] == 50
+    assert sidecar["motor"]["model"] == "clip"  # the motor model the policy trained against
     student = load_policies(runs[0] / "checkpoints" / "last.pt").student
     history = torch.randn(5, sidecar["input"]["shape"][1])
     expected = student(history).detach().numpy()
