@@ -130,6 +130,9 @@ class LocomotionEnv:
         self.geom_friction = self.physics.expand("geom_friction")
         self.geom_solref = self.physics.expand("geom_solref")
         self.body_mass = self.physics.expand("body_mass")
+        self.joint_friction = (  # per env only where it is randomised: otherwise the model's, shared
+            self.physics.expand("dof_frictionloss") if config.randomization.joint_friction is not None else None
+        )
         self.body_ipos = self.physics.expand("body_ipos")
         self.gainprm = self.physics.expand("actuator_gainprm")
         self.biasprm = self.physics.expand("actuator_biasprm")
@@ -208,9 +211,8 @@ class LocomotionEnv:
         self.gainprm[ids, :, 0] = kp[:, None]
         self.biasprm[ids, :, 1] = -kp[:, None]
         self.biasprm[ids, :, 2] = -kd[:, None]
-        if self.config.randomization.joint_friction is not None:
-            friction = self.physics.expand("dof_frictionloss")  # the model's value in every env until written
-            friction[np.ix_(ids, self.leg_dofs)] = self.model.dof_frictionloss[self.leg_dofs] * p[:, -1:]
+        if self.joint_friction is not None:
+            self.joint_friction[np.ix_(ids, self.leg_dofs)] = self.model.dof_frictionloss[self.leg_dofs] * p[:, -1:]
         self.physics.set_const(ids)
 
     # ------------------------------------------------------------------ stepping
