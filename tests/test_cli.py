@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -9,7 +10,7 @@ import pytest
 import torch
 import yaml
 
-from hacl.cli import main
+from hacl.cli import RENAMED, main
 
 
 @pytest.mark.integration
@@ -20,11 +21,11 @@ def test_testbed_writes_table_plot_report_and_states(tmp_path):
             "testbed",
             "--out",
             str(out),
-            "--seeds",
+            "--num-seeds",
             "2",
             "--iterations",
             "6",
-            "--num-envs",
+            "--env.num-envs",
             "64",
             "--samplers",
             "uniform",
@@ -143,3 +144,13 @@ def test_an_old_spelling_of_an_option_still_works_with_a_notice(capsys):
     assert _renamed(["play", "runs/x", "--overwrite", "--vx", "6"]) == ["play", "runs/x", "--force", "--vx", "6"]
     assert capsys.readouterr().err == "hacl: note: play --overwrite is now --force\n"
     assert _renamed(["export", "runs/x", "--overwrite"]) == ["export", "runs/x", "--overwrite"]  # not export's
+
+
+@pytest.mark.parametrize("renamed", sorted(RENAMED.items()))
+def test_each_renamed_option_is_its_commands_option_and_the_old_spelling_is_not(renamed, monkeypatch, capsys):
+    (command, old), new = renamed
+    monkeypatch.setenv("COLUMNS", "200")
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    listed = set(re.findall(r"(?<![\w.-])(--[a-z][a-z0-9.-]*)", capsys.readouterr().out))
+    assert new in listed and old not in listed

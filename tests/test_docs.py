@@ -38,8 +38,6 @@ def test_a_broken_link_is_found(tmp_path, monkeypatch):
 
 COMMAND = re.compile(r"^\s*(?:\.venv/bin/)?hacl\s")
 """A documented command line: ``hacl ...`` or ``.venv/bin/hacl ...`` at the start of a line of a code block."""
-HISTORY = ("log.md",)
-"""Pages of dated history, whose commands ran on the code of their day."""
 
 
 def documented_commands(page: Path) -> list[tuple[str, list[str]]]:
@@ -101,7 +99,7 @@ def parses(argv: list[str], monkeypatch) -> bool:
 
 
 def test_every_hacl_command_in_the_readme_and_docs_parses(monkeypatch, capsys):
-    pages = [ROOT / "README.md", *(p for p in sorted((ROOT / "docs").glob("*.md")) if p.name not in HISTORY)]
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
     commands = [command for page in pages for command in documented_commands(page)]
     assert len(commands) > 30
     refused = [f"{where}: hacl {' '.join(argv)}" for where, argv in commands if not parses(argv, monkeypatch)]

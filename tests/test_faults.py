@@ -182,7 +182,7 @@ def test_round_two_faults_are_one_line_nonzero_and_touch_nothing(finished_run):
         (["export", run, "--checkpoint", "missing.pt", "--out", str(root / "new_export")], "has no checkpoint"),
         (["experiment", "table2", "--scale", "smoke", "--max-runs", "-1"], "max_runs must be >= 0"),
         (["experiment", "table2", "--scale", "smoke", "--workers", "0"], "workers and cpus_per_trial"),
-        (["testbed", "--seeds", "0"], "seeds, num_envs and iterations must be >= 1"),
+        (["testbed", "--num-seeds", "0"], "--num-seeds, --env.num-envs and --iterations must be >= 1"),
         (["testbed", "--samplers", "nope"], "unknown curriculum 'nope'"),
         (["select", run, "--every", "0"], "every must be >= 1"),
         (["train", *TINY, *logs, "--iterations", "-5"], "iterations and save_interval must be >= 1"),

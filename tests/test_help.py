@@ -62,3 +62,9 @@ def test_the_main_options_of_train_help_are_real_options(monkeypatch, capsys):
     config = set(_help_of_each_option(["train", "--help-config"], monkeypatch))
     own = {"--preset", "--resume", "--curriculum", "--help-config"}  # hacl train's own flags
     assert {"--iterations", "--seed", "--logger", "--preset"} <= listed and listed - own <= config
+
+
+def test_train_help_names_each_curriculum_as_the_flag_takes_it(monkeypatch):
+    text = _help_text(["train", "--help-config"], monkeypatch)
+    assert "curriculum:grid_adaptive" in text and "grid-adaptive" not in text.lower()
+    assert main(["train", "--curriculum", "grid-adaptive"]) == 2  # refused before anything trains: the name only

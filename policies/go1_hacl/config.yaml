@@ -181,7 +181,7 @@ save_interval: 50
 seed: 1
 device: cpu
 update_precision: fp32
-preset: null
+preset: cpu
 log_dir: .
 logger: tensorboard
 wandb_project: hacl

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import contextlib
+import io
 import os
+import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,7 +30,7 @@ from hacl.training.config import PresetName
 
 def testbed(config: Annotated[SurrogateComparisonConfig, tyro.conf.arg(name="")]) -> None:
     """Compare every curriculum on the SURROGATE test bed (a toy learner, not locomotion): table + plot."""
-    print(f"surrogate test bed: {len(config.samplers)} samplers x {config.seeds} seeds -> {config.out}")
+    print(f"surrogate test bed: {len(config.samplers)} samplers x {config.num_seeds} seeds -> {config.out}")
 
     def progress(written: str, seed: int, seconds: float) -> None:
         print(f"  {written:32s} seed {seed}: {1000 * seconds:7.1f} ms of curriculum per iteration", flush=True)
@@ -58,7 +60,7 @@ def evaluate(
     from hacl.evaluation.report import evaluate_runs
 
     if not runs:
-        raise HaclError("hacl eval needs at least one run folder (e.g. runs/go1_hacl_seed0)")
+        raise HaclError("hacl eval needs at least one run folder (e.g. runs/go1_hacl-gru_seed0)")
     _note_versions(runs)
     results = evaluate_runs(list(runs), config, out)
     for run, result in zip(runs, results, strict=True):
@@ -223,10 +225,22 @@ def _curriculum_last(args: list[str], named: str | None) -> list[str]:
     return rest + [f"curriculum:{name.replace('_', '-')}"] + [a for g in own for a in g]
 
 
+SUBCOMMAND_TOKEN = re.compile(r"\b(curriculum:)([a-z][a-z-]*)", re.IGNORECASE)
+"""tyro's ``curriculum:grid-adaptive`` in help text; ``--curriculum`` takes the registered name, ``grid_adaptive``."""
+
+
 def _parse(config_class: type, args: list[str], default: object, prog: str) -> object:
-    """tyro's parse of ``args`` into ``config_class`` (its failures are one line: :func:`one_line_parse_errors`)."""
+    """tyro's parse of ``args`` into ``config_class`` (its failures are one line: :func:`one_line_parse_errors`);
+    its help names each curriculum as ``--curriculum`` takes it."""
     with one_line_parse_errors():
-        return tyro.cli(config_class, args=args, default=default, prog=prog)
+        if "--help" not in args:
+            return tyro.cli(config_class, args=args, default=default, prog=prog)
+        text = io.StringIO()
+        try:
+            with contextlib.redirect_stdout(text):
+                return tyro.cli(config_class, args=args, default=default, prog=prog)
+        finally:
+            print(SUBCOMMAND_TOKEN.sub(lambda m: m[1] + m[2].replace("-", "_"), text.getvalue()), end="")
 
 
 def _describe(event: object) -> str:
@@ -352,7 +366,12 @@ def main(argv: list[str] | None = None) -> int:
         return 141  # 128 + SIGPIPE, as a shell reports a writer whose reader left
 
 
-RENAMED = {("play", "--overwrite"): "--force"}
+RENAMED = {
+    ("play", "--overwrite"): "--force",
+    ("eval", "--terrains"): "--terrain",
+    ("testbed", "--seeds"): "--num-seeds",
+    ("testbed", "--num-envs"): "--env.num-envs",
+}
 """Old spellings of an option (by subcommand) that still work, with a one-line notice, now that every subcommand
 names one thing one way."""
 

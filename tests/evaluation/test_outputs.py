@@ -149,7 +149,7 @@ def test_eval_and_export_bad_input_is_one_line(runs, tmp_path):
     for args in (
         ["eval", str(tmp_path / "missing")],
         ["export", str(tmp_path / "foreign")],
-        ["eval", str(runs[0]), "--terrains", "lava"],
+        ["eval", str(runs[0]), "--terrain", "lava"],
     ):
         done = subprocess.run([sys.executable, "-m", "hacl.cli", *args], capture_output=True, text=True)
         assert done.returncode == 2, (args, done.stderr)

@@ -195,6 +195,13 @@ def test_an_hour_scale_trial_is_the_cpu_preset_with_only_what_the_experiment_var
         assert changed <= varied, (trial.name, changed - varied)
 
 
+@pytest.mark.parametrize("name", ["table2", "terrain", "motors"])
+def test_hacl_train_names_a_run_folder_as_the_experiment_names_its_trial(name, tmp_path):
+    """The same config trained by hand lands in the folder the experiment would use (and so is found by it)."""
+    for trial in definitions.trials(name, "hour", tmp_path, runs=tmp_path / "pool"):
+        assert dataclasses.replace(trial.train, run_name=None).run_dir.name == trial.name
+
+
 def test_max_runs_zero_writes_the_table_of_what_is_done_and_names_what_is_pending(tmp_path):
     config = ExperimentConfig(scale="smoke", out=tmp_path / "results", runs=tmp_path / "pool", max_runs=1)
     out = run_experiment("table3", config)

@@ -194,7 +194,7 @@ def test_bad_training_config_is_one_clear_error():
             Trainer(dataclasses.replace(SMALL, device="cuda"))  # where training starts; the config itself reads
     with pytest.raises(HaclError, match="device 'tpu'"):
         TrainConfig(device="tpu")
-    assert Path(SMALL.run_dir).name == "go1_hacl_seed0"
+    assert Path(SMALL.run_dir).name == "go1_hacl-gru_seed0"
 
 
 def _hacl(*args, **kwargs):

@@ -237,9 +237,9 @@ def sampler_name(config: Any) -> str:
 
 
 def curriculum_label(config: Any) -> str:
-    """A short name for tables and run folders: the sampler, and its predictor where it has one."""
-    predictor = getattr(config, "predictor", None)
-    return sampler_name(config) + (f"-{predictor}" if predictor else "")
+    """A short name for reports and run folders: the config's own ``label`` where it has one (HACL's names its
+    predictor and a non-default reading of eq. 7), else the sampler's registered name."""
+    return getattr(config, "label", None) or sampler_name(config)
 
 
 def _scalar_type(kind: Any) -> type | None:

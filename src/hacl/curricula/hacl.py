@@ -119,6 +119,12 @@ class HACLConfig:
     expansion: ExpansionConfig = field(default_factory=ExpansionConfig)
     """When the active box grows (eq. 10)."""
 
+    @property
+    def label(self) -> str:
+        """``hacl-<predictor>``, and ``-<weight_rule>`` where the reading of eq. 7 is not the default."""
+        rule = "" if self.weight_rule == HACLConfig.weight_rule else f"-{self.weight_rule}"
+        return f"hacl-{self.predictor}{rule}"
+
     def __post_init__(self) -> None:
         for name in (self.predictor, self.compare_predictor):
             if name is not None and name not in PREDICTORS:

@@ -16,9 +16,10 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
+import tyro
 
 from hacl.curricula import make_curriculum
 from hacl.envs.config import EnvConfig
@@ -78,8 +79,8 @@ class EvalConfig:
     """Start of the steady part: the robot starts from standing and must first accelerate."""
     policy: Literal["student", "teacher"] = "student"
     """student: the deployable policy (history only); teacher: with the privileged parameters."""
-    terrains: tuple[str, ...] = ("flat",)
-    """Terrains to evaluate on ("all": every terrain of the study)."""
+    terrains: Annotated[tuple[str, ...], tyro.conf.arg(name="terrain")] = ("flat",)
+    """Terrains to evaluate on, e.g. --terrain flat rough ("all": every terrain of the study)."""
     transfer: bool = False
     """Also evaluate under the out-of-range conditions of TRANSFER_CONDITIONS."""
     checkpoint: str = "last.pt"

@@ -16,13 +16,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from hacl.curricula.base import curriculum_config, curriculum_label, sampler_name
+from hacl.curricula.base import curriculum_config, sampler_name
 from hacl.curricula.hacl import HACLConfig
 from hacl.envs.terrains import TERRAINS
 from hacl.errors import HaclError
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.experiments.sweep import Trial
-from hacl.training.config import CurriculumConfig, TrainConfig, apply_preset, within_motors
+from hacl.training.config import CurriculumConfig, TrainConfig, apply_preset, run_label, within_motors
 
 
 @dataclass(frozen=True)
@@ -191,16 +191,14 @@ class TrialSpec:
 
     @property
     def name(self) -> str:
-        parts = [self.robot, curriculum_label(self.curriculum)]
-        if isinstance(self.curriculum, HACLConfig) and self.curriculum.weight_rule != HACLConfig.weight_rule:
-            parts[-1] += f"-{self.curriculum.weight_rule}"
-        if self.bins is not None:
-            parts.append("bins" + "x".join(map(str, self.bins)))
-        if self.terrains != ("flat",):
-            parts.append("mixed" if set(self.terrains) == set(TERRAINS) else "-".join(self.terrains))
-        if self.within_motors:
-            parts.append("motors")
-        return "_".join([*parts, f"seed{self.seed}"])
+        return run_label(
+            self.robot,
+            self.curriculum,
+            self.seed,
+            terrains=self.terrains,
+            within_motors=self.within_motors,
+            bins=self.bins,
+        )
 
 
 def _seeded(scale: str, row: TrialSpec) -> tuple[TrialSpec, ...]:

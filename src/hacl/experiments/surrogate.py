@@ -13,11 +13,12 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import matplotlib
 import numpy as np
 import torch
+import tyro
 import yaml
 
 from hacl.curricula import CommandGrid, GridConfig
@@ -54,9 +55,9 @@ class SurrogateComparisonConfig:
     """Folder for results.csv, table.md, comparison.png, report.md, config.yaml and curriculum states."""
     samplers: tuple[str, ...] = DEFAULT_SAMPLERS
     """Samplers as NAME or NAME:option=value,option=value (e.g. hacl:predictor=lstm)."""
-    seeds: int = 3
-    """Seeds per sampler (0 .. seeds-1)."""
-    num_envs: int = 1024
+    num_seeds: int = 3
+    """Seeds per sampler (0 .. num_seeds - 1)."""
+    num_envs: Annotated[int, tyro.conf.arg(name="env.num_envs")] = 1024
     """Episodes per iteration (one per env)."""
     iterations: int = 150
     """Iterations per run."""
@@ -67,8 +68,8 @@ class SurrogateComparisonConfig:
     """Each of ``samplers`` resolved once into its sampler's typed config, by the name it was written as."""
 
     def __post_init__(self) -> None:
-        if self.seeds < 1 or self.num_envs < 1 or self.iterations < 1:
-            raise HaclError("testbed: seeds, num_envs and iterations must be >= 1")
+        if self.num_seeds < 1 or self.num_envs < 1 or self.iterations < 1:
+            raise HaclError("testbed: --num-seeds, --env.num-envs and --iterations must be >= 1")
         variants = {}
         for written in self.samplers:
             name, options = parse_sampler(written)
@@ -115,7 +116,7 @@ def run_comparison(
     seconds: dict[str, list[float]] = {}
     for written, sampler in config.variants.items():
         runs[written], seconds[written] = [], []
-        for seed in range(config.seeds):
+        for seed in range(config.num_seeds):
             series, per_iteration, curriculum = run_one(sampler, seed, config)
             runs[written].append(series)
             seconds[written].append(per_iteration)

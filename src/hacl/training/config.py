@@ -12,11 +12,12 @@ import torch
 import tyro
 
 from hacl.curricula import CURRICULA
-from hacl.curricula.base import sampler_name
+from hacl.curricula.base import curriculum_label, sampler_name
 from hacl.curricula.grid import GridConfig
 from hacl.curricula.hacl import HACLConfig
 from hacl.envs.config import EnvConfig, with_robot_defaults
 from hacl.envs.motors import MotorConfig
+from hacl.envs.terrains import TERRAINS
 from hacl.errors import HaclError
 from hacl.robots import get_robot
 
@@ -237,8 +238,36 @@ class TrainConfig:
 
     @property
     def run_dir(self) -> Path:
-        name = self.run_name or f"{self.env.robot}_{sampler_name(self.curriculum)}_seed{self.seed}"
+        name = self.run_name or run_label(
+            self.env.robot,
+            self.curriculum,
+            self.seed,
+            terrains=self.env.terrain.kinds,
+            within_motors=self.env.motor.envelope != MotorConfig.envelope,
+        )
         return Path(self.log_dir) / name
+
+
+def run_label(
+    robot: str,
+    curriculum: object,
+    seed: int,
+    *,
+    terrains: tuple[str, ...] = ("flat",),
+    within_motors: bool = False,
+    bins: tuple[int, int, int] | None = None,
+) -> str:
+    """A run folder's name, the same from ``hacl train`` and ``hacl experiment``: robot, curriculum (its
+    predictor and reading of eq. 7 for HACL), what differs from flat ground under the torque clip, and the seed,
+    e.g. ``go1_hacl-gru_seed0`` or ``go1_grid_adaptive_mixed_motors_seed1``."""
+    parts = [robot, curriculum_label(curriculum)]
+    if bins is not None:
+        parts.append("bins" + "x".join(map(str, bins)))
+    if tuple(terrains) != ("flat",):
+        parts.append("mixed" if set(terrains) == set(TERRAINS) else "-".join(terrains))
+    if within_motors:
+        parts.append("motors")
+    return "_".join([*parts, f"seed{seed}"])
 
 
 def _fast_recipe(config: TrainConfig) -> TrainConfig:
