@@ -33,7 +33,7 @@ def test_forward_velocity_tracks_a_forward_command_and_not_a_backward_one():
     _level_and_moving(env, np.arange(2), 1.0)
     env.step(np.zeros((2, 12)))
     assert env.state.lin_vel[0, 0] > 0.5  # body x is forward
-    assert env.episode_r_lin[0] > 0.5 > env.episode_r_lin[1]
+    assert env.command.episode_r_lin[0] > 0.5 > env.command.episode_r_lin[1]
 
 
 def test_yaw_rotates_the_world_velocity_into_the_body_frame():
@@ -50,23 +50,23 @@ def test_yaw_rotates_the_world_velocity_into_the_body_frame():
 def test_friction_reaches_the_physics_and_the_privileged_observation():
     env = LocomotionEnv(QUIET)
     env.parameters[:, COLUMN["friction"]] = [0.1, 1.5]
-    env._apply_parameters(np.arange(2))
+    env.events.apply(np.arange(2))
     _level_and_moving(env, np.arange(2), 2.0)
     for _ in range(10):
         env.step(np.zeros((2, 12)))
     assert env.qvel[0, 0] > env.qvel[1, 0] + 0.2  # the low-friction robot keeps more of its 2 m/s (1.8 vs 1.5)
-    column = len(env.privileged_names) - len(PRIVILEGED_PARAMETERS) + PRIVILEGED_PARAMETERS.index("friction")
+    column = len(env.layout.privileged) - len(PRIVILEGED_PARAMETERS) + PRIVILEGED_PARAMETERS.index("friction")
     np.testing.assert_allclose(env.observations["privileged"][:, column], [0.1, 1.5], rtol=1e-6)
-    assert env.privileged_names[column] == "friction"
+    assert env.layout.privileged[column] == "friction"
 
 
 def test_added_mass_and_motor_strength_reach_the_model():
     env = LocomotionEnv(dataclasses.replace(QUIET, randomization=RandomizationConfig()))
     trunk = env.trunk_id
     added_mass = env.parameters[:, COLUMN["added_mass"]]
-    np.testing.assert_allclose(env.body_mass[:, trunk], env.nominal_trunk_mass + added_mass)
+    np.testing.assert_allclose(env.events.body_mass[:, trunk], env.events.nominal_trunk_mass + added_mass)
     kp = env.robot.kp * env.parameters[:, COLUMN["motor_strength"]] * env.parameters[:, COLUMN["kp_factor"]]
-    np.testing.assert_allclose(env.gainprm[:, 0, 0], kp)
+    np.testing.assert_allclose(env.events.gainprm[:, 0, 0], kp)
     assert len(set(env.parameters[:, COLUMN["friction"]])) == 2  # two envs, two frictions
 
 
@@ -155,11 +155,11 @@ def test_curriculum_gets_one_event_per_finished_episode():
     curriculum = CountingCurriculum(grid_curriculum.grid, grid_curriculum.config, seed=0)
     config = EnvConfig(num_envs=4, episode_length_s=0.2, seed=1)  # 10 control steps an episode
     env = LocomotionEnv(config, curriculum)
-    bins_at_start = env.bins.copy()
+    bins_at_start = env.command.bins.copy()
     rng = np.random.default_rng(0)
     finished, first = 0, None
     for _ in range(35):
-        bins_before = env.bins.copy()
+        bins_before = env.command.bins.copy()
         result = env.step(rng.uniform(-1, 1, (4, 12)))
         finished += int(result.dones.sum())
         if first is None and result.dones.any():
@@ -251,20 +251,20 @@ def test_heading_hold_steers_back_to_the_heading_and_the_curriculum_keeps_its_co
     commands = ((1.0, 0.0, 0.0), (1.0, 0.0, 0.5))
     held = dataclasses.replace(QUIET, heading_gain=0.5, heading_correction_limit=1.0)
     env = LocomotionEnv(held, make_curriculum("fixed_command", commands=commands))
-    turned = env.target_heading + np.array([0.4, -3.0])  # env 0 turned left of its target; env 1 far right
+    turned = env.command.target_heading + np.array([0.4, -3.0])  # env 0 turned left of its target; env 1 far right
     env.qpos[:, 3:7] = np.stack([np.cos(turned / 2), 0 * turned, 0 * turned, np.sin(turned / 2)], axis=1)
     env.physics.forward()
     env.step(np.zeros((2, 12)))
     # the target turned by wz * dt in the step; env 1's correction saturates at the limit
-    assert env.heading_correction[0] == pytest.approx(-0.2, abs=0.02)
-    assert env.heading_correction[1] == pytest.approx(1.0)
+    assert env.command.heading_correction[0] == pytest.approx(-0.2, abs=0.02)
+    assert env.command.heading_correction[1] == pytest.approx(1.0)
     assert env.commands.tolist() == [list(c) for c in commands]
-    assert env.policy_commands[:, 2] == pytest.approx([-0.2, 1.5], abs=0.02)
+    assert env.command.policy_commands[:, 2] == pytest.approx([-0.2, 1.5], abs=0.02)
     wz_column = POLICY_NAMES.index("command_wz")
-    assert env.observations["policy"][:, wz_column] == pytest.approx(env.policy_commands[:, 2] * 0.25, abs=1e-6)
+    assert env.observations["policy"][:, wz_column] == pytest.approx(env.command.policy_commands[:, 2] * 0.25, abs=1e-6)
     off = LocomotionEnv(QUIET, make_curriculum("fixed_command", commands=commands))
     off.step(np.zeros((2, 12)))
-    assert off.policy_commands.tolist() == off.commands.tolist()
+    assert off.command.policy_commands.tolist() == off.commands.tolist()
 
 
 def test_only_positive_rewards_clips_the_step_reward_at_zero():
@@ -304,7 +304,7 @@ def test_randomised_joint_friction_reaches_the_physics_and_the_teachers_observat
     env = LocomotionEnv(dataclasses.replace(QUIET, num_envs=4, randomization=randomization))
     friction = env.physics.expand("dof_frictionloss")[:, env.leg_dofs]
     factor = env.parameters[:, -1]
-    assert env.extrinsics_names[-1] == "joint_friction" and env.observations["extrinsics"].shape == (4, 14)
+    assert env.layout.extrinsics[-1] == "joint_friction" and env.observations["extrinsics"].shape == (4, 14)
     assert np.allclose(friction, 0.2 * factor[:, None]) and len(np.unique(factor)) == 4 and np.all(factor >= 0.5)
     assert np.allclose(env.observations["extrinsics"][:, -1], factor)
     assert LocomotionEnv(QUIET).observations["extrinsics"].shape == (2, 13)  # off: the layout as before

@@ -14,8 +14,9 @@ import numpy as np
 def curriculum_signal(
     r_lin_sum: np.ndarray, r_ang_sum: np.ndarray, steps_run: np.ndarray, steps_left: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per episode: ``(sum r_lin, sum r_ang) / (steps run + steps it still had)``; a fall keeps its zeros."""
-    full = np.maximum(steps_run + steps_left, 1)
+    """Per episode: ``(sum r_lin, sum r_ang) / (steps run + steps it still had)``; a fall keeps its zeros. Numpy
+    arrays or torch tensors alike (the mjlab command term passes its tensors)."""
+    full = (steps_run + steps_left).clip(min=1)
     return r_lin_sum / full, r_ang_sum / full
 
 

@@ -11,7 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hacl.envs.config import NoiseConfig
+from hacl.envs.buffers import Buffer, allocate
+from hacl.envs.config import EnvConfig, NoiseConfig
+from hacl.envs.randomization import parameter_names
 from hacl.robots.facts import NUM_JOINTS
 
 COMMAND_SCALE = np.array([2.0, 2.0, 0.25])
@@ -100,3 +102,81 @@ def noise_vector(noise: NoiseConfig) -> np.ndarray:
             np.full(3, noise.ang_vel * ANG_VEL_SCALE),
         ]
     )
+
+
+ACTOR_GROUPS = ("policy", "extrinsics")
+"""The teacher's inputs: the proprioceptive observation and the privileged parameters it encodes."""
+CRITIC_GROUPS = ("privileged",)
+"""The critic's input: the noise-free observation and the privileged parameters."""
+STUDENT_GROUP = "history"
+"""The student's (and the exported policy's) input: the last ``history_length`` noisy observations."""
+
+
+@dataclass(frozen=True)
+class ObservationLayout:
+    """Every observation group of an env config, by name and width, declared once: the env fills them; the
+    trainer's actor, critic and student, the rebuilt policies and the export read them."""
+
+    extrinsics: tuple[str, ...]
+    """The teacher's privileged inputs: the true base velocity and every randomised parameter."""
+    history_length: int
+    policy: tuple[str, ...] = POLICY_NAMES
+
+    @property
+    def privileged(self) -> tuple[str, ...]:
+        return (*self.policy, *self.extrinsics)
+
+    @property
+    def widths(self) -> dict[str, int]:
+        """Each group's width (the history flattened, oldest frame first)."""
+        return {
+            "policy": len(self.policy),
+            "extrinsics": len(self.extrinsics),
+            "privileged": len(self.privileged),
+            STUDENT_GROUP: self.history_length * len(self.policy),
+        }
+
+
+def observation_layout(config: EnvConfig) -> ObservationLayout:
+    """The layout of an env of ``config`` (its randomised parameters decide the extrinsics)."""
+    extrinsics = ("lin_vel_x", "lin_vel_y", "lin_vel_z", *parameter_names(config.randomization))
+    return ObservationLayout(extrinsics=extrinsics, history_length=config.history_length)
+
+
+class Observations:
+    """The observation part: owns the student's history; builds every group of the layout each control step
+    (the policy's with its noise, drawn from the env's generator)."""
+
+    def __init__(self, config: EnvConfig, num_envs: int, rng: np.random.Generator) -> None:
+        self.layout = observation_layout(config)
+        self.noise = noise_vector(config.noise)
+        self.rng = rng
+        self.num_envs = num_envs
+        self.buffers = (
+            Buffer("history", (config.history_length, POLICY_DIM), reset=None, doc="the student's frames, newest last"),
+        )
+        allocate(self, self.buffers, num_envs)
+
+    def observe(
+        self,
+        state: RobotState,
+        commands: np.ndarray,
+        default_pose: np.ndarray,
+        actions: np.ndarray,
+        parameters: np.ndarray,
+        fill_history: np.ndarray,
+    ) -> dict[str, np.ndarray]:
+        """Every group for this step; the envs ``fill_history`` (just reset) get a history of this frame only."""
+        policy_clean = policy_observation(state, commands, default_pose, actions)
+        policy = policy_clean + self.noise * self.rng.uniform(-1.0, 1.0, policy_clean.shape)
+        self.history[:, :-1] = self.history[:, 1:]
+        self.history[:, -1] = policy
+        if len(fill_history):
+            self.history[fill_history] = policy[fill_history, None, :]
+        extrinsics = np.concatenate([LIN_VEL_SCALE * state.lin_vel, parameters], axis=1)
+        return {
+            "policy": policy.astype(np.float32),
+            "privileged": np.concatenate([policy_clean, extrinsics], axis=1).astype(np.float32),
+            "extrinsics": extrinsics.astype(np.float32),
+            STUDENT_GROUP: self.history.reshape(self.num_envs, -1).astype(np.float32),
+        }

@@ -24,7 +24,7 @@ import torch
 import yaml
 
 from hacl.envs.motors import MotorConfig, MotorEnvelope
-from hacl.envs.observations import ANG_VEL_SCALE, COMMAND_SCALE, DOF_VEL_SCALE, POLICY_NAMES
+from hacl.envs.observations import ANG_VEL_SCALE, COMMAND_SCALE, DOF_VEL_SCALE, STUDENT_GROUP, observation_layout
 from hacl.errors import HaclError
 from hacl.robots import NUM_JOINTS, get_robot
 from hacl.serialization import make_output_folder, plain, portable
@@ -60,18 +60,19 @@ def sidecar(policies, checkpoint: str) -> dict[str, Any]:
     config = policies.config
     env = config.env
     robot = get_robot(env.robot)
+    layout = observation_layout(env)
     return {
         "robot": robot.name,
         "checkpoint": checkpoint,
         "iteration": policies.iteration,
         "input": {
-            "name": "history",
-            "shape": ["batch", env.history_length * len(POLICY_NAMES)],
+            "name": STUDENT_GROUP,
+            "shape": ["batch", layout.widths[STUDENT_GROUP]],
             "layout": f"{env.history_length} frames of the observation below, oldest first, newest last",
         },
         "output": {"name": "actions", "shape": ["batch", NUM_JOINTS], "clip": env.action_clip},
         "observation": {
-            "names": list(POLICY_NAMES),
+            "names": list(layout.policy),
             "scales": {
                 "projected_gravity": 1.0,
                 "commands (vx, vy, wz)": COMMAND_SCALE.tolist(),
@@ -129,14 +130,14 @@ def export_run(
         raise HaclError(f"{out} already holds {', '.join(existing)}: pass --force to overwrite")
     make_output_folder(out)
     student = policies.student.eval()
-    example = example_observations(policies.config, 4)["history"]
+    example = example_observations(policies.config, 4)[STUDENT_GROUP]
 
     with warnings.catch_warnings():  # TorchScript is deprecated in torch but still what libtorch deployments load
         warnings.simplefilter("ignore", DeprecationWarning)
         scripted = torch.jit.script(student)
     scripted.save(str(out / "policy.pt"))
     batch = torch.export.Dim("batch", min=1)
-    program = torch.export.export(student, (example,), dynamic_shapes={"history": {0: batch}})
+    program = torch.export.export(student, (example,), dynamic_shapes={STUDENT_GROUP: {0: batch}})
     torch.export.save(program, out / "policy.pt2")
     onnx_log = logging.getLogger("torch.onnx")
     level = onnx_log.level
@@ -147,9 +148,9 @@ def export_run(
             student,
             (example,),
             str(out / "policy.onnx"),
-            input_names=["history"],
+            input_names=[STUDENT_GROUP],
             output_names=["actions"],
-            dynamic_shapes={"history": {0: batch}},
+            dynamic_shapes={STUDENT_GROUP: {0: batch}},
             dynamo=True,
         )
     onnx_log.setLevel(level)
@@ -180,7 +181,7 @@ def check_exports(student: torch.nn.Module, folder: Path, input_dim: int) -> dic
             reference = student(history).numpy()
             for name, module in (("torchscript", torchscript), ("exported_program", program)):
                 errors[name] = max(errors[name], float(np.abs(module(history).numpy() - reference).max()))
-        result = onnx_runtime.run(["actions"], {"history": history.numpy()})[0]
+        result = onnx_runtime.run(["actions"], {STUDENT_GROUP: history.numpy()})[0]
         errors["onnx"] = max(errors["onnx"], float(np.abs(result - reference).max()))
     if max(errors.values()) > TOLERANCE:
         raise HaclError(f"exported policy differs from the torch policy by {errors} (tolerance {TOLERANCE})")

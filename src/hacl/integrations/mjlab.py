@@ -34,6 +34,7 @@ from mjlab.tasks.velocity.rl import VelocityOnPolicyRunner
 from hacl.curricula import make_curriculum
 from hacl.curricula.base import Curriculum
 from hacl.curricula.grid import GridConfig
+from hacl.envs.episodes import curriculum_signal
 
 SamplerName = Literal["hacl", "grid_adaptive", "ucb", "thompson", "alp_gmm", "self_paced", "fixed_schedule", "uniform"]
 """The command samplers of the library (rma and terrain_progression are not command samplers)."""
@@ -130,11 +131,12 @@ class CurriculumVelocityCommand(UniformVelocityCommand):
         ended = env_ids[self.steps_run[env_ids] > 0]
         if len(ended) == 0:
             return
-        full = torch.maximum(self.segment_steps[ended], self.steps_run[ended])
-        r_lin = (self.r_lin_sum[ended] / full).cpu().numpy()
-        r_ang = (self.r_ang_sum[ended] / full).cpu().numpy()
+        steps_run = self.steps_run[ended]
+        steps_left = (self.segment_steps[ended] - steps_run).clip(min=0)
+        r_lin, r_ang = curriculum_signal(self.r_lin_sum[ended], self.r_ang_sum[ended], steps_run, steps_left)
         bins = self.bins[ended].cpu().numpy()
-        self.sampler.update(bins, r_lin, r_ang, commands=self.sampled[ended].cpu().numpy().astype(np.float32))
+        commands = self.sampled[ended].cpu().numpy().astype(np.float32)
+        self.sampler.update(bins, r_lin.cpu().numpy(), r_ang.cpu().numpy(), commands=commands)
 
     def state_dict(self) -> dict[str, Any]:
         return self.sampler.state_dict()

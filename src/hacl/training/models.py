@@ -17,11 +17,12 @@ from rsl_rl.modules import MLP, EmpiricalNormalization
 from tensordict import TensorDict
 from torch import nn
 
+from hacl.envs.observations import ACTOR_GROUPS, STUDENT_GROUP
 from hacl.training.config import TrainConfig
 
 
 class TeacherActor(MLPModel):
-    """rsl-rl's MLPModel on ``[policy, encoder(extrinsics)]`` (its obs set must be ``["policy", "extrinsics"]``)."""
+    """rsl-rl's MLPModel on ``[policy, encoder(extrinsics)]`` (its obs set must be the layout's actor groups)."""
 
     def __init__(
         self,
@@ -33,9 +34,9 @@ class TeacherActor(MLPModel):
         latent_dim: int = 8,
         **mlp_kwargs,
     ) -> None:
-        if obs_groups[obs_set] != ["policy", "extrinsics"]:
-            raise ValueError(f"TeacherActor needs the groups ['policy', 'extrinsics'], got {obs_groups[obs_set]}")
-        self.policy_dim = obs["policy"].shape[-1]
+        if obs_groups[obs_set] != list(ACTOR_GROUPS):
+            raise ValueError(f"TeacherActor needs the groups {list(ACTOR_GROUPS)}, got {obs_groups[obs_set]}")
+        self.policy_dim = obs[ACTOR_GROUPS[0]].shape[-1]
         self.latent_dim = latent_dim
         super().__init__(obs, obs_groups, obs_set, output_dim, **mlp_kwargs)
         activation = mlp_kwargs.get("activation", "elu")
@@ -120,7 +121,7 @@ class Distillation:
     def update(self, observations: TensorDict) -> dict[str, float]:
         """One pass over a rollout's (steps, envs) observations; mean latent MSE and student-teacher action MSE."""
         obs = observations.flatten(0, 1)
-        history = obs["history"]
+        history = obs[STUDENT_GROUP]
         with torch.no_grad():
             target = self.teacher.encode(obs)
         self.adaptation.train()
@@ -139,7 +140,7 @@ class Distillation:
                 losses.append(loss.item())
         with torch.no_grad():  # how well the student imitates the teacher on this rollout (one minibatch)
             sample = obs[order[:size]]
-            student = self.student()(sample["history"])
+            student = self.student()(sample[STUDENT_GROUP])
             teacher = self.teacher(sample)
             action_mse = (student - teacher).square().mean().item()
         return {"student/latent_mse": sum(losses) / len(losses), "student/action_mse": action_mse}

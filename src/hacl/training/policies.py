@@ -9,18 +9,12 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from hacl.envs.observations import POLICY_DIM
-from hacl.envs.randomization import parameter_names
+from hacl.envs.observations import ACTOR_GROUPS, STUDENT_GROUP, observation_layout
 from hacl.robots import NUM_JOINTS
 from hacl.training.config import TrainConfig
 from hacl.training.models import StudentPolicy, TeacherActor, adaptation_module
 from hacl.training.run_folder import config_from_checkpoint, load_checkpoint, restoring
 from hacl.training.trainer import rsl_rl_config
-
-
-def extrinsics_dim(config: TrainConfig) -> int:
-    """The teacher's privileged inputs: the base velocity and every randomised parameter of the config's env."""
-    return 3 + len(parameter_names(config.env.randomization))
 
 
 @dataclass
@@ -37,22 +31,17 @@ class Policies:
         """Deterministic actions from an env's numpy observation groups (``which``: student or teacher)."""
         with torch.no_grad():
             if which == "student":
-                actions = self.student(torch.from_numpy(observations["history"]))
+                actions = self.student(torch.from_numpy(observations[STUDENT_GROUP]))
             else:
-                obs = {k: torch.from_numpy(observations[k]) for k in ("policy", "extrinsics")}
-                actions = self.teacher(TensorDict(obs, batch_size=[len(observations["policy"])]))
+                obs = {k: torch.from_numpy(observations[k]) for k in ACTOR_GROUPS}
+                actions = self.teacher(TensorDict(obs, batch_size=[len(observations[ACTOR_GROUPS[0]])]))
         return actions.numpy()
 
 
 def example_observations(config: TrainConfig, n: int = 1) -> TensorDict:
     """Zero observations with the shapes a policy of this config takes (for building and export)."""
-    groups = {
-        "policy": POLICY_DIM,
-        "extrinsics": extrinsics_dim(config),
-        "privileged": POLICY_DIM + extrinsics_dim(config),
-        "history": config.env.history_length * POLICY_DIM,
-    }
-    return TensorDict({k: torch.zeros(n, d) for k, d in groups.items()}, batch_size=[n])
+    widths = observation_layout(config.env).widths
+    return TensorDict({k: torch.zeros(n, d) for k, d in widths.items()}, batch_size=[n])
 
 
 def load_policies(path: Path) -> Policies:
@@ -62,8 +51,8 @@ def load_policies(path: Path) -> Policies:
     actor_cfg = dict(rsl_rl_config(config)["actor"])
     actor_class = actor_cfg.pop("class_name")
     obs = example_observations(config)
-    teacher = actor_class(obs, {"actor": ["policy", "extrinsics"]}, "actor", NUM_JOINTS, **actor_cfg)
-    adaptation = adaptation_module(config, obs["history"].shape[-1])
+    teacher = actor_class(obs, {"actor": list(ACTOR_GROUPS)}, "actor", NUM_JOINTS, **actor_cfg)
+    adaptation = adaptation_module(config, obs[STUDENT_GROUP].shape[-1])
     with restoring(path):
         teacher.load_state_dict(state["ppo"]["actor_state_dict"])
         adaptation.load_state_dict(state["student"]["adaptation"])

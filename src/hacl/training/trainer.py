@@ -32,7 +32,7 @@ from rsl_rl.utils.log_writer import LogWriter
 from tensordict import TensorDict
 from torch.utils.tensorboard import SummaryWriter
 
-from hacl.envs.observations import POLICY_DIM
+from hacl.envs.observations import ACTOR_GROUPS, CRITIC_GROUPS, POLICY_DIM, STUDENT_GROUP
 from hacl.envs.vec_env import HaclVecEnv
 from hacl.errors import HaclError
 from hacl.serialization import plain
@@ -81,7 +81,7 @@ def rsl_rl_config(config: TrainConfig) -> dict[str, Any]:
     }
     return {
         "num_steps_per_env": config.ppo.num_steps_per_env,
-        "obs_groups": {"actor": ["policy", "extrinsics"], "critic": ["privileged"]},
+        "obs_groups": {"actor": list(ACTOR_GROUPS), "critic": list(CRITIC_GROUPS)},
         "algorithm": {
             "class_name": "PPO",
             **{k: v for k, v in dataclasses.asdict(config.ppo).items() if k != "num_steps_per_env"},
@@ -151,7 +151,7 @@ class Trainer:
         student = config.student
         self.distillation = Distillation(
             self.alg.actor,
-            adaptation_module(config, self.env.get_observations()["history"].shape[-1]).to(config.device),
+            adaptation_module(config, self.env.get_observations()[STUDENT_GROUP].shape[-1]).to(config.device),
             student.learning_rate,
             student.num_learning_epochs,
             student.num_mini_batches,
@@ -314,7 +314,7 @@ class Trainer:
         with torch.inference_mode():
             for _ in range(steps):
                 visited.append(obs.clone())
-                obs, _, _, extras = self.env.step(student(obs["history"]))
+                obs, _, _, extras = self.env.step(student(obs[STUDENT_GROUP]))
                 logs.append(extras["log"])
         collected = time.perf_counter()
         with self._update_autocast():
