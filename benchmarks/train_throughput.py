@@ -6,7 +6,7 @@ terminations, observations, resets), curriculum (sample + update + predictor tra
 inference (actor and critic forward, storage), PPO update (returns and the optimisation epochs), student
 (the adaptation module's pass over the rollout); each preset with fp32 and with bf16-autocast
 updates, and each update path: ``rsl-rl`` (its per-minibatch gathers and per-tensor Adam), ``fast`` (the
-trainer's: :mod:`hacl.training.fast_update`, the same values) and ``fast+compile`` (also ``torch.compile`` of
+trainer's: :mod:`hacl.adapters.rsl_rl`, the same values) and ``fast+compile`` (also ``torch.compile`` of
 actor and critic: measured, not used in training). Beside it, in the same run, raw ``mujoco.batch`` stepping
 of the same model, solver and env count (``env_throughput.raw_steps_per_second``); the ratio end-to-end
 env-steps/s / raw control steps/s is the share of MuJoCo's own speed that training keeps.

@@ -4,7 +4,7 @@ A trainer of the preset trains one iteration (so its rollout storage holds a rea
 (``alg.update``: 5 epochs x 4 minibatches of that rollout) and the student's distillation pass are timed again and
 again, the levers interleaved round by round so that the machine's drift falls on all of them alike:
 
-- ``foreach``: the trainer's path (:mod:`hacl.training.fast_update`);
+- ``foreach``: the trainer's path (:mod:`hacl.adapters.rsl_rl`);
 - ``fused``: Adam's fused CPU kernel in place of the ``foreach`` step (it rounds differently);
 - ``fused+compile``: also ``torch.compile`` (inductor) of actor and critic; its warm-up is reported apart.
 

@@ -6,6 +6,7 @@ one per case); each case's exit code and stderr come back as JSON.
 """
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -16,6 +17,7 @@ import pytest
 import torch
 
 from hacl.errors import HaclError
+from hacl.experiments.sweep import POOL_LOCK
 from hacl.training.run_folder import checkpoint_path, load_checkpoint, save_checkpoint
 
 TINY = ["--env.num-envs", "8", "--policy.hidden-dims", "16", "--ppo.num-steps-per-env", "4"]
@@ -262,3 +264,23 @@ def test_ctrl_c_finishes_the_iteration_saves_and_resumes(tmp_path):
 
     assert main(["train", "--resume", str(tmp_path / "r"), "--iterations", str(state["iteration"] + 1)]) == 0
     assert load_checkpoint(checkpoint_path(tmp_path / "r"))["iteration"] == state["iteration"] + 1
+
+
+@pytest.mark.integration
+def test_round_three_faults_are_one_line_nonzero_and_touch_nothing(finished_run, tmp_path):
+    """A checkpoint from a newer hacl, and a second sweep on a pool another one trains in."""
+    root = finished_run
+    newer = load_checkpoint(checkpoint_path(root / "run")) | {"format": "hacl-checkpoint-99"}
+    (tmp_path / "newer" / "checkpoints").mkdir(parents=True)
+    torch.save(newer, checkpoint_path(tmp_path / "newer"))
+    pool = tmp_path / "pool"
+    (pool / "smoke").mkdir(parents=True)
+    (pool / "smoke" / POOL_LOCK).write_text(str(os.getpid()))  # this test's process: alive while the cases run
+    sweep = ["experiment", "fig3", "--scale", "smoke", "--runs", str(pool), "--out", str(tmp_path / "out")]
+    cases = [
+        (["eval", str(tmp_path / "newer")], "was written by another hacl version (hacl-checkpoint-99"),
+        (["train", "--resume", str(tmp_path / "newer")], "was written by another hacl version (hacl-checkpoint-99"),
+        (sweep, f"another hacl experiment (pid {os.getpid()}) is training in"),
+    ]
+    _assert_each_is_one_line_and_touches_nothing(tmp_path, cases)
+    assert not (tmp_path / "out").exists()

@@ -13,11 +13,7 @@ from typing import Annotated
 
 import tyro
 
-try:  # tyro's parse-error hook (tyro is pinned in constraints.txt); without it tyro's own message stands
-    from tyro import _errors as parse_errors
-except ImportError:  # pragma: no cover
-    parse_errors = None
-
+from hacl.adapters.tyro import one_line_parse_errors
 from hacl.errors import HaclError, TrainingInterrupted
 from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.selection import SelectConfig
@@ -241,40 +237,6 @@ def _parse(config_class: type, args: list[str], default: object, prog: str) -> o
                 return tyro.cli(config_class, args=args, default=default, prog=prog)
         finally:
             print(SUBCOMMAND_TOKEN.sub(lambda m: m[1] + m[2].replace("-", "_"), text.getvalue()), end="")
-
-
-def _describe(event: object) -> str:
-    """One line for a tyro parse failure: the option, the value and what was wrong with it."""
-    if isinstance(event, parse_errors.UnrecognizedArgs):
-        given = " ".join(event.tokens)
-        return f"unrecognized option{'s' if len(event.tokens) > 1 else ''} {given} (see {event.prog} --help)"
-    if isinstance(event, parse_errors.InvalidChoice):
-        choices = ", ".join(choice for choice in event.choices if choice != "None")  # None: the option's absence
-        return f"{event.argument.display_name()}: '{event.value}' is not one of {choices}"
-    if isinstance(event, parse_errors.BadValue):
-        name = event.argument.display_name()
-        return (
-            f"{name} needs a value"
-            if event.offending_value is None
-            else f"{name} takes no value ('{event.offending_value}')"
-        )
-    if isinstance(event, parse_errors.MissingArgs):
-        return "missing " + ", ".join(missing.arg.display_name() for missing in event.missing_arguments)
-    if isinstance(event, parse_errors.InstantiationFailure):
-        where = f"{event.argument.display_name()}: " if event.argument is not None else ""
-        message = (event.message.strip().splitlines() or ["invalid value"])[0]
-        return where + message.replace("{None}|", "")  # "no type matching {None}|FLOAT": the option may be absent
-    return f"invalid arguments for {event.prog} (see {event.prog} --help)"
-
-
-def _raise_one_line(event: object) -> None:
-    raise HaclError(_describe(event))
-
-
-def one_line_parse_errors():
-    """While parsing, a tyro failure raises a one-line HaclError instead of printing tyro's box."""
-    hook = getattr(parse_errors, "on_parse_error", None)
-    return hook(_raise_one_line) if hook is not None else contextlib.nullcontext()
 
 
 def _note_versions(runs: list[Path] | tuple[Path, ...]) -> None:

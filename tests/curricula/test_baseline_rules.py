@@ -7,7 +7,6 @@ import pytest
 
 from hacl.curricula import make_curriculum
 from hacl.curricula.grid import GridConfig
-from hacl.envs.training_terms import ScheduleClock
 
 
 def _cell(grid, vx, vy, wz):
@@ -51,7 +50,7 @@ def test_grid_adaptive_never_weights_cells_behind_a_reverse_limit():
 
 def test_fixed_schedule_is_judged_once_per_episode_length_and_widens_vx_only():
     c = make_curriculum("fixed_schedule")
-    clock = ScheduleClock(c)
+    (clock,) = c.training_terms(24)
     good = (np.zeros(4, dtype=np.int64), np.full(4, 0.9), np.full(4, 0.9))
 
     def step(taken):  # the env's clock before a step, which its episodes end in: `taken` + 1 steps in

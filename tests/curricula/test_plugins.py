@@ -36,8 +36,23 @@ class FullBox(Curriculum):
             weights = np.where(self.grid.centers[:, 0] > 0, weights, 0.0)
         return normalise(np.zeros(self.grid.num_bins), weights)
 
-    def _update(self, bin_ids, r_lin, r_ang):
+    def _learn(self, events):
         return None
+
+
+@dataclass(frozen=True)
+class FailingBoxConfig:
+    forward_only: bool = False
+
+
+class FailingBox(FullBox):
+    """A plugin with a bug: its update raises."""
+
+    name = "failing_box"
+    config_class = FailingBoxConfig
+
+    def _learn(self, events):
+        raise RuntimeError("the model is not fitted")
 '''
 
 
@@ -51,7 +66,7 @@ def _install(site, package: str, entry: str, code: str) -> None:
 
 
 def _run(site, *args):
-    env = os.environ | {"PYTHONPATH": str(site)}
+    env = os.environ | {"PYTHONPATH": os.pathsep.join(filter(None, (str(site), os.environ.get("PYTHONPATH"))))}
     return subprocess.run([sys.executable, *args], capture_output=True, text=True, env=env, timeout=300)
 
 
@@ -59,7 +74,7 @@ def _run(site, *args):
 def test_a_plugin_curriculum_trains_with_hacl_train_and_a_broken_one_is_a_note(tmp_path):
     site = tmp_path / "site"
     site.mkdir()
-    _install(site, "hacl_full_box", "full_box = hacl_full_box:FullBox", PLUGIN)
+    _install(site, "hacl_full_box", "full_box = hacl_full_box:FullBox\nfailing_box = hacl_full_box:FailingBox", PLUGIN)
     _install(site, "hacl_broken", "broken = hacl_broken:Nothing", "raise RuntimeError('no such sampler')\n")
     args = ["-m", "hacl.cli", "train", "--preset", "cpu", "--curriculum", "full_box", "--curriculum.forward-only"]
     args += ["--env.num-envs", "16", "--iterations", "1", "--log-dir", str(tmp_path / "runs")]
@@ -71,3 +86,9 @@ def test_a_plugin_curriculum_trains_with_hacl_train_and_a_broken_one_is_a_note(t
     assert "forward_only: true" in (run / "config.yaml").read_text()
     listed = _run(site, "-c", "from hacl.curricula import make_curriculum; print(make_curriculum('full_box').name)")
     assert listed.stdout.strip() == "full_box"
+    args = ["-m", "hacl.cli", "train", "--preset", "cpu", "--curriculum", "failing_box", "--env.num-envs", "16"]
+    args += ["--env.episode-length-s", "0.4", "--iterations", "1", "--log-dir", str(tmp_path / "failing")]
+    failed = _run(site, *args)
+    lines = failed.stderr.strip().splitlines()
+    assert failed.returncode == 2 and "Traceback" not in failed.stderr, failed.stderr
+    assert lines[-1] == "hacl: error: curriculum 'failing_box' failed in update: RuntimeError: the model is not fitted"

@@ -6,21 +6,30 @@ import pytest
 from hacl.curricula import CURRICULA, GridConfig, make_curriculum
 from hacl.errors import HaclError
 
+SPEC_SAMPLERS = (
+    "hacl",
+    "grid_adaptive",
+    "fixed_schedule",
+    "uniform",
+    "ucb",
+    "thompson",
+    "alp_gmm",
+    "self_paced",
+    "rma",
+    "terrain_progression",
+    "fixed_command",
+)
+"""HACL, the paper's baselines, the controls and ``fixed_command`` (one command for every env: evaluation, play)."""
 
-def test_every_sampler_of_the_spec_is_registered():
-    assert set(CURRICULA) == {
-        "hacl",
-        "grid_adaptive",
-        "fixed_schedule",
-        "uniform",
-        "ucb",
-        "thompson",
-        "alp_gmm",
-        "self_paced",
-        "rma",
-        "terrain_progression",
-        "fixed_command",  # not a curriculum: one command for every env (evaluation, play, tests)
-    }
+
+@pytest.mark.parametrize("name", SPEC_SAMPLERS)
+def test_every_sampler_of_the_spec_builds_by_name_draws_inside_its_box_and_learns(name):
+    assert name in CURRICULA
+    sampler = make_curriculum(name, seed=0)
+    bins, commands = sampler.sample(256)
+    assert commands.shape == (256, 3) and np.all(np.abs(commands) <= np.asarray(sampler.half_width) + 1e-5)
+    sampler.update(bins, np.full(256, 0.9), np.full(256, 0.9), commands=commands)
+    assert np.isclose(sampler.probabilities().sum(), 1.0)
 
 
 def test_options_reach_the_config():

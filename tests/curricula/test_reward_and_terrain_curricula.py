@@ -8,12 +8,14 @@ import numpy as np
 import pytest
 
 from hacl.curricula import make_curriculum
-from hacl.curricula.base import curriculum_config
+from hacl.curricula.base import build_config, curriculum_config
+from hacl.curricula.rma import RMAConfig
+from hacl.curricula.terms import PenaltyRamp, TerrainLevels
 from hacl.envs.config import EnvConfig
 from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.randomization import RandomizationConfig
 from hacl.envs.terrains import PARKED_DEPTH, TerrainConfig
-from hacl.envs.training_terms import PenaltyRamp, TerrainLevels
+from hacl.errors import HaclError
 from hacl.training.config import TrainConfig
 from hacl.training.terms import training_terms
 
@@ -97,3 +99,12 @@ def test_the_env_moves_an_env_that_walked_far_to_the_next_terrain():
     assert env.terrain_level.tolist() == [1, 0] and env.terrain.env_terrain.tolist() == ["rough", "flat"]
     assert env.physics.expand("geom_pos")[0, rough_geom, 2] == 0.0
     assert result.log["env/terrain_level"] == 0.5
+
+
+def test_rmas_ramp_counts_ppos_iterations_and_an_older_config_with_its_own_count_still_reads():
+    (ramp, _clock) = make_curriculum("rma", seed=0).training_terms(32)
+    assert ramp.steps_per_iteration == 32  # PPO's rollout length, not an option of its own
+    older = build_config(RMAConfig, {"steps_per_iteration": 24, "initial_penalty_scale": 0.05}, "an older config")
+    assert older == RMAConfig(initial_penalty_scale=0.05)
+    with pytest.raises(HaclError, match="has no option 'steps_per_episode'"):
+        build_config(RMAConfig, {"steps_per_episode": 24}, "a config")

@@ -10,11 +10,13 @@ from hacl.curricula import make_curriculum
 from hacl.curricula.fixed_command import FixedCommand, FixedCommandConfig
 from hacl.curricula.grid import CommandGrid
 from hacl.curricula.uniform import Uniform
+from hacl.envs import terms
 from hacl.envs.config import EnvConfig, with_robot_defaults
 from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.observations import POLICY_NAMES
 from hacl.envs.randomization import COLUMN, GO1_MASS, PRIVILEGED_PARAMETERS, RandomizationConfig, sample_parameters
 from hacl.envs.terrains import TERRAINS, TerrainConfig
+from hacl.errors import HaclError
 from hacl.robots import get_robot
 
 QUIET = EnvConfig(num_envs=2, randomization=RandomizationConfig(enabled=False), stagger_episodes=False)
@@ -146,8 +148,8 @@ class CountingCurriculum(Uniform):
         super().__init__(*args, **kwargs)
         self.events = []
 
-    def _update(self, bin_ids, r_lin, r_ang):
-        self.events.extend(zip(bin_ids.tolist(), r_lin.tolist(), r_ang.tolist(), strict=True))
+    def _learn(self, events):
+        self.events.extend(zip(events.bins.tolist(), events.r_lin.tolist(), events.r_ang.tolist(), strict=True))
 
 
 def test_curriculum_gets_one_event_per_finished_episode():
@@ -178,8 +180,8 @@ class StandStillRecorder(FixedCommand):
         super().__init__(CommandGrid(), FixedCommandConfig(commands=((0.0, 0.0, 0.0),)))
         self.events = []
 
-    def _update(self, bin_ids, r_lin, r_ang):
-        self.events.extend(zip(r_lin.tolist(), r_ang.tolist(), strict=True))
+    def _learn(self, events):
+        self.events.extend(zip(events.r_lin.tolist(), events.r_ang.tolist(), strict=True))
 
 
 def test_a_fall_after_two_seconds_scores_as_a_failure_for_the_curriculum():
@@ -308,3 +310,34 @@ def test_randomised_joint_friction_reaches_the_physics_and_the_teachers_observat
     assert np.allclose(friction, 0.2 * factor[:, None]) and len(np.unique(factor)) == 4 and np.all(factor >= 0.5)
     assert np.allclose(env.observations["extrinsics"][:, -1], factor)
     assert LocomotionEnv(QUIET).observations["extrinsics"].shape == (2, 13)  # off: the layout as before
+
+
+def test_a_reward_term_that_gives_nan_stops_the_env_in_one_line_naming_it(monkeypatch):
+    """A term of one's own (here the torque penalty edited to return NaN for one env) cannot poison PPO."""
+
+    def nan_for_env_1(data, scales):
+        return np.where(np.arange(len(data.actions)) == 1, np.nan, 0.0)
+
+    edited = tuple(
+        dataclasses.replace(term, value=nan_for_env_1) if term.name == "torques" else term
+        for term in terms.REWARD_TERMS
+    )
+    monkeypatch.setattr(terms, "REWARD_TERMS", edited)
+    env = LocomotionEnv(QUIET)
+    with pytest.raises(HaclError, match=r"^reward term 'torques' \(1 envs\) is not finite"):
+        env.step(np.zeros((2, 12)))
+
+
+class FailingSampler(Uniform):
+    """A plugin's bug: its update raises."""
+
+    def _learn(self, events):
+        raise RuntimeError("the model is not fitted")
+
+
+def test_a_curriculum_that_raises_in_update_is_one_line_naming_it():
+    uniform = make_curriculum("uniform", seed=0)
+    env = LocomotionEnv(dataclasses.replace(QUIET, episode_length_s=0.1), FailingSampler(uniform.grid, uniform.config))
+    with pytest.raises(HaclError, match="curriculum 'uniform' failed in update: RuntimeError: the model is not fitted"):
+        for _ in range(10):
+            env.step(np.zeros((2, 12)))

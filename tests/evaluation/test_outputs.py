@@ -217,4 +217,7 @@ def test_a_run_trained_on_a_gpu_plays_on_a_machine_without_one(runs, tmp_path):
     last = gpu_run / "checkpoints" / "last.pt"
     state = torch.load(last, weights_only=True)
     torch.save(state | {"config": state["config"] | {"device": "cuda"}}, last)
-    assert play(gpu_run, PlayConfig(vx=1.0, duration_s=0.5))["seconds_run"] > 0
+    config = PlayConfig(vx=1.0, duration_s=0.5)
+    on_this_machine = play(runs[0], config)
+    assert on_this_machine["seconds_run"] > 0
+    assert play(gpu_run, config) == pytest.approx(on_this_machine, nan_ok=True)  # the same rollout, step for step

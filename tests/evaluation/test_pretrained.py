@@ -1,6 +1,7 @@
 """The pretrained students committed in ``policies/``: each folder's exports are one policy, and it loads."""
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -8,13 +9,16 @@ import onnxruntime
 import pytest
 import torch
 
+from hacl.evaluation.video import PlayConfig, play
 from hacl.training.policies import load_policies
 
 POLICY_FOLDERS = sorted(p for p in (Path(__file__).parents[2] / "policies").iterdir() if p.is_dir())
 
 
-def test_the_expected_students_are_committed():
-    assert {"go1_hacl", "go1_grid_adaptive"} <= {folder.name for folder in POLICY_FOLDERS}
+@pytest.mark.parametrize("name", ["go1_hacl", "go1_grid_adaptive"])
+def test_the_readmes_students_play_from_a_clone_and_run_near_their_command(name):
+    result = play(POLICY_FOLDERS[0].parent / name, PlayConfig(vx=2.0, duration_s=4.0))
+    assert math.isnan(result["fell_at_s"]) and result["vx_achieved_second_half"] == pytest.approx(2.0, abs=0.4)
 
 
 @pytest.mark.parametrize("folder", POLICY_FOLDERS, ids=lambda folder: folder.name)

@@ -15,10 +15,11 @@ from pathlib import Path
 
 import pytest
 
+from hacl.curricula.base import curriculum_row
 from hacl.errors import HaclError, TrainingInterrupted
 from hacl.experiments import definitions
 from hacl.experiments.run import ExperimentConfig, run_experiment
-from hacl.experiments.sweep import LocalEngine
+from hacl.experiments.sweep import POOL_LOCK, LocalEngine, pool_lock
 from hacl.training.config import TrainConfig, apply_preset
 
 pytestmark = pytest.mark.integration
@@ -98,6 +99,12 @@ def test_runs_elsewhere_are_archived_and_an_archived_run_is_never_retrained(tmp_
         assert {"config.yaml", "commits.txt", "report.md", "history.csv"} <= {p.name for p in archive.iterdir()}
         assert (archive / "eval" / "eval.json").exists() and not (archive / "checkpoints").exists()
     table = (out / "table.md").read_text()
+    victim = archives[0]  # a sweep killed with -9 while it archived this run: half an archive, under another name
+    partial = victim.with_name(victim.name + ".partial")
+    shutil.move(victim, partial)
+    (partial / "history.csv").unlink()
+    run_experiment("fig3", dataclasses.replace(config, max_runs=0))
+    assert (victim / "history.csv").exists() and not partial.exists()
     for folder in (tmp_path / "pool").iterdir():  # the checkpoints are gone: only the archive is left
         shutil.rmtree(folder)
     again = run_experiment("fig3", config)
@@ -189,7 +196,7 @@ def test_an_hour_scale_trial_is_the_cpu_preset_with_only_what_the_experiment_var
         train = trial.train
         assert train.iterations == 900 and trial.evaluated_at == (300, 600)
         if train.env.terrain != preset.env.terrain:  # terrain progression trains on its levels
-            assert definitions.row_label(train.curriculum) == "terrain_progression"
+            assert curriculum_row(train.curriculum) == "terrain_progression"
             train = dataclasses.replace(train, env=dataclasses.replace(train.env, terrain=preset.env.terrain))
         changed = {f.name for f in dataclasses.fields(TrainConfig) if getattr(train, f.name) != getattr(preset, f.name)}
         assert changed <= varied, (trial.name, changed - varied)
@@ -252,3 +259,14 @@ def test_the_motors_experiment_trains_the_two_fastest_rows_within_their_motors_b
     assert trials["go1_grid_adaptive_seed0"].train.env.motor.envelope == "clip"  # Table II's own run, shared
     spec = definitions.EXPERIMENTS["motors"].spec_of("go1_hacl-gru-bump_motors_seed1", "hour")
     assert spec.row == "hacl (authors' code), within its motors"
+
+
+def test_one_sweep_trains_in_a_pool_at_a_time_and_a_killed_sweeps_lock_is_taken_over(tmp_path):
+    refused = pytest.raises(HaclError, match=rf"another hacl experiment \(pid {os.getpid()}\) is training in")
+    with pool_lock(tmp_path), refused, pool_lock(tmp_path):
+        pass
+    assert not (tmp_path / POOL_LOCK).exists()
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    (tmp_path / POOL_LOCK).write_text(gone.stdout.strip())  # a sweep killed with -9 left its lock
+    with pool_lock(tmp_path):
+        assert (tmp_path / POOL_LOCK).read_text() == str(os.getpid())

@@ -2,7 +2,7 @@
 
 from hacl.errors import HaclError
 from hacl.experiments import definitions, sweep
-from hacl.experiments.sweep import PROGRESS_EVERY, LocalEngine, trial_progress
+from hacl.experiments.sweep import LocalEngine, trial_progress
 from hacl.training.runs import Progress
 
 
@@ -11,7 +11,6 @@ def test_a_training_trial_prints_a_line_every_fifty_iterations_and_at_its_last(c
     metrics = {"perf/env_steps_per_s": 6012.4, "curriculum/vx_max": 2.5}
     for iteration in range(1, 121):
         progress(Progress(iteration, 120, metrics, elapsed_s=3.0 * iteration, budget_s=None))
-    assert PROGRESS_EVERY == 50
     assert capsys.readouterr().out.splitlines() == [
         "go1_ucb_seed0: iteration 50/120, 6012 env-steps/s, box vx_max 2.5 m/s, 2.5 min",
         "go1_ucb_seed0: iteration 100/120, 6012 env-steps/s, box vx_max 2.5 m/s, 5.0 min",

@@ -1,5 +1,6 @@
 """An experiment run's record: built from eval.json's contents, read by field, flattened only for the CSV."""
 
+import dataclasses
 import math
 import warnings
 
@@ -11,7 +12,14 @@ from hacl.curricula.base import curriculum_config
 from hacl.evaluation.statistics import NON_NEGATIVE, format_ci, over_seeds
 from hacl.experiments.definitions import EXPERIMENTS, TrialSpec
 from hacl.experiments.records import run_record
-from hacl.experiments.tables import comparison_markdown, intervals_apart, switch_rule_markdown, verdict, welch
+from hacl.experiments.tables import (
+    commits_markdown,
+    comparison_markdown,
+    intervals_apart,
+    switch_rule_markdown,
+    verdict,
+    welch,
+)
 
 
 def _row(vx, wz, achieved, success):
@@ -162,3 +170,14 @@ def test_comparison_counts_the_seeds_with_a_value_of_each_measure():
     slow = [_hacl_run("uniform", s, vx, x) for s, (vx, x) in enumerate(((3.0, 0.2), (3.2, 0.3), (3.1, 0.25)))]
     both = "\n".join(comparison_markdown(default + slow, "curriculum", "hacl"))
     assert "| the default HACL is ahead in vx and success at 7 m/s |" in both
+
+
+def test_a_row_whose_runs_trained_at_different_commits_says_so_seed_by_seed():
+    at = {0: "14a5d1e", 1: "14a5d1e", 2: "6b69fc1"}
+    runs = [dataclasses.replace(_hacl_run("hacl", s, 6.5, 1.0), seed=s, trained_at=c) for s, c in at.items()]
+    runs.append(dataclasses.replace(_hacl_run("grid_adaptive", 0, 6.9, 1.0), trained_at="14a5d1e"))
+    lines = commits_markdown(runs, None)
+    assert "## Rows trained at more than one commit" in lines
+    assert "- `hacl`: seeds 0, 1 at 14a5d1e; seed 2 at 6b69fc1" in lines
+    assert not any("grid_adaptive" in line for line in lines)  # one commit: nothing to say
+    assert commits_markdown(runs[:2], None) == []

@@ -85,3 +85,35 @@ def test_a_short_mjlab_ppo_run_trains_saves_and_restores_the_sampler(tmp_path):
     restored = curriculum_terms(env)["twist"].sampler.state_dict()
     assert restored["counters"] == saved["counters"]
     env.close()
+
+
+def test_every_mjlab_internal_the_integration_lists_is_there():
+    import inspect
+    from importlib.metadata import version
+    from pathlib import Path
+
+    from mjlab.managers.command_manager import CommandManager
+    from mjlab.tasks.velocity.mdp import UniformVelocityCommand
+
+    from hacl.integrations.mjlab import MJLAB_INTERNALS
+
+    pinned = Path(__file__).parents[2] / "requirements-mjlab.txt"
+    pins = dict(line.split("==") for line in pinned.read_text().splitlines() if "==" in line and line[0] != "#")
+    assert version("mjlab") == pins["mjlab"], "re-check hacl/integrations/mjlab.py's list, then the pin"
+    classes = {"UniformVelocityCommand": UniformVelocityCommand, "ManagerBasedRlEnv": ManagerBasedRlEnv}
+    classes["CommandManager"] = CommandManager
+    for name, members in MJLAB_INTERNALS.items():
+        source = "".join(
+            inspect.getsource(c) for c in inspect.getmro(classes[name]) if c.__module__.startswith("mjlab")
+        )
+        for member in members:
+            assert hasattr(classes[name], member) or f"self.{member}" in source, f"{name}.{member}"
+
+
+def test_an_unknown_sampler_option_is_one_line_naming_it():
+    from hacl.errors import HaclError
+
+    cfg = _small_cfg()
+    cfg.commands["twist"].curriculum_options = {"no_such_option": 1}
+    with pytest.raises(HaclError, match="has no option 'no_such_option'"):
+        ManagerBasedRlEnv(cfg, device="cpu")

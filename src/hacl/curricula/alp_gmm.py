@@ -20,7 +20,7 @@ import numpy as np
 from scipy.stats import multivariate_normal
 from sklearn.mixture import GaussianMixture
 
-from hacl.curricula.base import Curriculum, normalise, register, tensor
+from hacl.curricula.base import Curriculum, Events, normalise, register, tensor
 from hacl.curricula.grid import CommandGrid
 from hacl.errors import HaclError
 
@@ -95,7 +95,8 @@ class ALPGMM(Curriculum):
             commands[from_gmm] = grid.clip(x * grid.limits)
         return self.grid.bin_of(commands), commands.astype(np.float32)
 
-    def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
+    def _learn(self, events: Events) -> None:
+        bin_ids, r_lin, r_ang = events.bins, events.r_lin, events.r_ang
         a = self.config.alpha
         utility = a * r_lin + (1 - a) * r_ang
         # Each event is compared with the previous episode of its bin, which may be earlier in this batch.
@@ -126,7 +127,7 @@ class ALPGMM(Curriculum):
                 best, best_aic = gmm, aic
         self.gmm_weights, self.gmm_means, self.gmm_covariances = best.weights_, best.means_, best.covariances_
 
-    def _state(self) -> dict[str, Any]:
+    def _sampler_state(self) -> dict[str, Any]:
         return {
             "last_utility": tensor(self.last_utility),
             "history": tensor(self.history),
@@ -134,7 +135,7 @@ class ALPGMM(Curriculum):
             "gmm": [tensor(self.gmm_weights), tensor(self.gmm_means), tensor(self.gmm_covariances)],
         }
 
-    def _load_state(self, state: dict[str, Any]) -> None:
+    def _load_sampler_state(self, state: dict[str, Any]) -> None:
         self.last_utility = state["last_utility"].numpy().copy()
         self.history = state["history"].numpy().copy()
         self.since_fit = int(state["since_fit"])

@@ -26,6 +26,20 @@ STATE_FORMAT = 1
 EnvIds = np.ndarray | torch.Tensor | Sequence[int] | int
 
 
+@dataclasses.dataclass(frozen=True)
+class Events:
+    """The finished episodes (or command segments) of one :meth:`Curriculum.update`, in time order, finite."""
+
+    bins: np.ndarray
+    """(n,) int64: each event's bin."""
+    r_lin: np.ndarray
+    """(n,) its linear tracking signal (hacl.envs.episodes.curriculum_signal)."""
+    r_ang: np.ndarray
+    """(n,) its angular tracking signal."""
+    commands: np.ndarray | None = None
+    """(n, 3) the commands :meth:`Curriculum.sample` gave those episodes, where the caller passed them."""
+
+
 def normalise(weights: np.ndarray, volume: np.ndarray, eps: float = 0.0) -> np.ndarray:
     """Eq. 8 with eq. 9 by overlap: ``(w + eps) |cell ∩ box| / sum``, so a cell only partly inside the box is
     drawn in proportion to the part that is (equal weights are uniform over the box itself). A cell of
@@ -65,8 +79,11 @@ class Curriculum(ABC):
         self.num_updates = 0
         self.num_episodes = 0
         self.num_dropped = 0
-        self.event_commands: np.ndarray | None = None
-        """(n, 3) commands of the events of the current update, when the caller passed them (else None)."""
+        self.expansion = None
+        """Eq. 10's range expansion (:class:`hacl.curricula.expansion.RangeExpansion`) of a sampler whose box
+        follows it, else None; its state is saved with the sampler's."""
+        self.expands = False
+        """Whether eq. 10 sets the box (False where a sampler grows it otherwise: HACL's bump rule)."""
 
     # ----------------------------------------------------------------- the three calls
     def sample(self, env_ids: EnvIds) -> tuple[np.ndarray, np.ndarray]:
@@ -103,11 +120,12 @@ class Curriculum(ABC):
             raise HaclError(f"curriculum.update: {len(cmds)} commands for {len(bins)} events")
         finite = np.isfinite(lin) & np.isfinite(ang)
         self.num_dropped += int((~finite).sum())
-        bins, lin, ang = bins[finite], lin[finite], ang[finite]
-        self.event_commands = None if cmds is None else cmds[finite]
-        if len(bins) == 0:
+        events = Events(bins[finite], lin[finite], ang[finite], None if cmds is None else cmds[finite])
+        if len(events.bins) == 0:
             return
-        self._update(bins, lin, ang)
+        self._learn(events)
+        if self.expansion is not None and self.expands:
+            self.expansion.observe(events.bins, events.r_lin, events.r_ang, events.commands)
         self.num_updates += 1
         self.num_episodes += len(bins)
 
@@ -119,7 +137,7 @@ class Curriculum(ABC):
             "grid_shape": list(self.grid.shape),
             "counters": [self.num_updates, self.num_episodes, self.num_dropped],
             "rng": self.rng.bit_generator.state,
-            "sampler": self._state(),
+            "sampler": self._saved_state(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -131,7 +149,21 @@ class Curriculum(ABC):
             raise HaclError(f"the state is for a {state['grid_shape']} grid, not {list(self.grid.shape)}")
         self.num_updates, self.num_episodes, self.num_dropped = (int(c) for c in state["counters"])
         self.rng.bit_generator.state = state["rng"]
-        self._load_state(state["sampler"])
+        saved = state["sampler"]
+        if self.expansion is not None:
+            self.expansion.load_state_dict(saved["expansion"])
+        self._load_sampler_state(saved)
+
+    def _saved_state(self) -> dict[str, Any]:
+        """The state under ``"sampler"``: eq. 10's expansion where the sampler has one, then its own."""
+        expansion = {} if self.expansion is None else {"expansion": self.expansion.state_dict()}
+        return expansion | self._sampler_state()
+
+    def training_terms(self, steps_per_iteration: int) -> tuple[Any, ...]:
+        """What this curriculum changes in the env over training beside its commands
+        (:class:`hacl.curricula.terms.TrainingTerm`s, in the order they act); ``steps_per_iteration`` is PPO's
+        rollout length, what a term counts iterations in. None by default."""
+        return ()
 
     def volume(self) -> np.ndarray:
         """Per cell, the volume of ``cell ∩ active box`` (0 outside it): the weights of a uniform draw."""
@@ -182,17 +214,20 @@ class Curriculum(ABC):
         """The sampling distribution over all bins (0 outside the active box), for logging and tests."""
 
     @abstractmethod
-    def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None: ...
+    def _learn(self, events: Events) -> None:
+        """What the sampler learns from the finished episodes (eq. 10's expansion, where it has one, follows)."""
 
     def _draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """Two-stage sampling (eq. 9): a bin from the distribution, then a command uniform in it."""
         bins = draw_bins(self.probabilities(), n, self.rng)
         return bins, self.grid.sample_in_cells(bins, self.half_width, self.rng)
 
-    def _state(self) -> dict[str, Any]:
+    def _sampler_state(self) -> dict[str, Any]:
+        """The sampler's own state (tensors and scalars), beside its expansion's."""
         return {}
 
-    def _load_state(self, state: dict[str, Any]) -> None:
+    def _load_sampler_state(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`_sampler_state` (``state`` holds the expansion's too, under ``"expansion"``)."""
         return None
 
     def _frontier_stats(self, p: np.ndarray) -> dict[str, float]:
@@ -236,6 +271,12 @@ def sampler_name(config: Any) -> str:
     return name
 
 
+def curriculum_row(config: Any) -> str:
+    """A curriculum's Table II row: the config's own ``row`` where it has one (HACL's names its reading of eq. 7),
+    else the sampler's registered name."""
+    return getattr(config, "row", None) or sampler_name(config)
+
+
 def curriculum_label(config: Any) -> str:
     """A short name for reports and run folders: the config's own ``label`` where it has one (HACL's names its
     predictor and a non-default reading of eq. 7), else the sampler's registered name."""
@@ -261,7 +302,10 @@ def build_config(config_class: type, overrides: dict[str, Any], where: str) -> A
     fields = {f.name: f for f in dataclasses.fields(config_class)}
     hints = typing.get_type_hints(config_class)
     values = {}
+    removed = getattr(config_class, "REMOVED_OPTIONS", ())
     for key, value in overrides.items():
+        if key in removed:  # an older config's option this version no longer has: read and ignored
+            continue
         if key not in fields:
             raise HaclError(f"{where} has no option '{key}' (options: {', '.join(fields)})")
         kind = hints[key]

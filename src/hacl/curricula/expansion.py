@@ -157,7 +157,6 @@ class ExpandingCurriculum(Curriculum):
         super().__init__(grid, config, seed)
         self.expansion = RangeExpansion(grid, config.expansion)
         self.expands = True
-        """Whether eq. 10 sets the box (False where a subclass grows it otherwise: HACL's bump rule)."""
 
     @property
     def half_width(self) -> np.ndarray:
@@ -186,24 +185,3 @@ class ExpandingCurriculum(Curriculum):
             if np.isfinite(window[0]):
                 out[f"window_r_lin_{axis}"], out[f"window_success_share_{axis}"] = float(window[0]), float(window[2])
         return out
-
-    def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
-        raise NotImplementedError
-
-    def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
-        self._learn(bin_ids, r_lin, r_ang)
-        if self.expands:
-            self.expansion.observe(bin_ids, r_lin, r_ang, self.event_commands)
-
-    def _own_state(self) -> dict[str, Any]:
-        return {}
-
-    def _load_own_state(self, state: dict[str, Any]) -> None:
-        return None
-
-    def _state(self) -> dict[str, Any]:
-        return {"expansion": self.expansion.state_dict(), **self._own_state()}
-
-    def _load_state(self, state: dict[str, Any]) -> None:
-        self.expansion.load_state_dict(state["expansion"])
-        self._load_own_state(state)

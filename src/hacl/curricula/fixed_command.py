@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hacl.curricula.base import Curriculum, EnvIds, register
+from hacl.curricula.base import Curriculum, EnvIds, Events, register
 from hacl.curricula.grid import CommandGrid
 from hacl.errors import HaclError
 
@@ -45,5 +45,5 @@ class FixedCommand(Curriculum):
     def _draw(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         return self.sample(n)
 
-    def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
-        return None
+    def _learn(self, events: Events) -> None:
+        """Fixed commands learn nothing."""

@@ -4,8 +4,8 @@ Two rules, as config:
 - ``reward`` (legged_gym, Rudin et al. 2022): once per episode length of the env's clock, the episodes ending
   at that step are judged: if their mean ``r_lin`` (divided by the full episode length) exceeds
   ``reward_fraction`` of its maximum (1.0), the box widens by the grid's step on the ``grow_axes`` (legged_gym:
-  lin_vel_x only). The env's clock is a training term (:class:`hacl.envs.training_terms.ScheduleClock` sets
-  :attr:`FixedSchedule.judging` before each step); without one (the surrogate test bed, one batch of whole
+  lin_vel_x only). The env's clock is the schedule's training term (:class:`hacl.curricula.terms.ScheduleClock`,
+  which :meth:`FixedSchedule.training_terms` declares); without one (the surrogate test bed, one batch of whole
   episodes per call) every call is judged;
 - ``episodes``: the ``grow_axes`` widen by the step every ``every_episodes`` episodes, whatever happens.
 
@@ -19,8 +19,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-from hacl.curricula.base import Curriculum, normalise, register, tensor
+from hacl.curricula.base import Curriculum, Events, normalise, register, tensor
 from hacl.curricula.grid import AXES, CommandGrid
+from hacl.curricula.terms import ScheduleClock, TrainingTerm
 from hacl.errors import HaclError
 
 
@@ -53,8 +54,8 @@ class FixedSchedule(Curriculum):
         super().__init__(grid, config, seed)
         self._half_width = grid.initial.copy()
         self._growth = np.where(np.isin(AXES, config.grow_axes), grid.step, 0.0)
-        self.judging = True
-        """Whether the reward rule judges the next update's episodes (an env's clock says when)."""
+        self.clock: ScheduleClock | None = None
+        """The env's clock, once :meth:`training_terms` declared it: whether the next update's episodes are judged."""
 
     @property
     def half_width(self) -> np.ndarray:
@@ -66,7 +67,8 @@ class FixedSchedule(Curriculum):
     def _grow(self) -> None:
         self._half_width = np.minimum(self._half_width + self._growth, self.grid.limits)
 
-    def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
+    def _learn(self, events: Events) -> None:
+        bin_ids, r_lin = events.bins, events.r_lin
         cfg = self.config
         if cfg.rule == "episodes":
             before = self.num_episodes // cfg.every_episodes
@@ -74,11 +76,19 @@ class FixedSchedule(Curriculum):
             for _ in range(after - before):
                 self._grow()
             return
-        if self.judging and r_lin.mean() > cfg.reward_fraction:
+        judging = self.clock is None or self.clock.judging
+        if judging and r_lin.mean() > cfg.reward_fraction:
             self._grow()
 
-    def _state(self) -> dict[str, Any]:
+    def training_terms(self, steps_per_iteration: int) -> tuple[TrainingTerm, ...]:
+        """The reward rule's clock (the episodes rule needs none)."""
+        if self.config.rule != "reward":
+            return ()
+        self.clock = ScheduleClock()
+        return (self.clock,)
+
+    def _sampler_state(self) -> dict[str, Any]:
         return {"half_width": tensor(self._half_width)}
 
-    def _load_state(self, state: dict[str, Any]) -> None:
+    def _load_sampler_state(self, state: dict[str, Any]) -> None:
         self._half_width = state["half_width"].numpy().copy()

@@ -28,7 +28,7 @@ from typing import Any, Literal
 import numpy as np
 from scipy import ndimage
 
-from hacl.curricula.base import Curriculum, draw_bins, normalise, register, tensor
+from hacl.curricula.base import Curriculum, Events, draw_bins, normalise, register, tensor
 from hacl.curricula.grid import CommandGrid
 from hacl.errors import HaclError
 
@@ -127,7 +127,8 @@ class GridAdaptive(Curriculum):
         bins = draw_bins(self.probabilities(), n, self.rng)
         return bins, self.grid.sample_in_cells(bins, self.grid.limits, self.rng)  # the whole cell
 
-    def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
+    def _learn(self, events: Events) -> None:
+        bin_ids, r_lin, r_ang = events.bins, events.r_lin, events.r_ang
         cfg = self.config
         success = (r_lin > cfg.r_lin_threshold) & (r_ang > cfg.r_ang_threshold)
         if not success.any():
@@ -135,10 +136,10 @@ class GridAdaptive(Curriculum):
         self.weights = np.minimum(self.weights + cfg.bump * self.bumps.counts(bin_ids, success), 1.0)
         self._half_width = self.bumps.hull(self.weights, self._half_width)
 
-    def _state(self) -> dict[str, Any]:
+    def _sampler_state(self) -> dict[str, Any]:
         return {"weights": tensor(self.weights), "half_width": tensor(self._half_width)}
 
-    def _load_state(self, state: dict[str, Any]) -> None:
+    def _load_sampler_state(self, state: dict[str, Any]) -> None:
         self.weights = state["weights"].numpy().copy()
         self._half_width = state["half_width"].numpy().copy()
 

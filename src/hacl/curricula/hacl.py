@@ -40,7 +40,7 @@ import numpy as np
 import torch
 from scipy import stats as scipy_stats
 
-from hacl.curricula.base import normalise, register, tensor
+from hacl.curricula.base import Events, normalise, register, tensor
 from hacl.curricula.expansion import ExpandingCurriculum, ExpansionConfig
 from hacl.curricula.grid import CommandGrid
 from hacl.curricula.grid_adaptive import NeighbourBumps, check_local_range
@@ -50,6 +50,10 @@ from hacl.errors import HaclError
 PredictorName = Literal["rnn", "lstm", "gru", "mlp", "cnn"]
 WEIGHT_RULES = ("leaky", "paper", "centered", "bump")
 RANKINGS = ("spread", "absolute")
+
+
+WEIGHT_RULE_ROWS = {"leaky": "hacl", "bump": "hacl (authors' code)", "paper": "hacl (eq. 7 as printed)"}
+"""The Table II row of each reading of eq. 7 the tables train."""
 
 
 @dataclass(frozen=True)
@@ -118,6 +122,11 @@ class HACLConfig:
     """Gradient-norm clip of the predictor's update."""
     expansion: ExpansionConfig = field(default_factory=ExpansionConfig)
     """When the active box grows (eq. 10)."""
+
+    @property
+    def row(self) -> str:
+        """Its Table II row: ``hacl``, and which reading of eq. 7 where it is not the default."""
+        return WEIGHT_RULE_ROWS.get(self.weight_rule, f"hacl ({self.weight_rule})")
 
     @property
     def label(self) -> str:
@@ -336,7 +345,8 @@ class HACL(ExpandingCurriculum):
     def probabilities(self) -> np.ndarray:
         return self.sampler.probabilities(self.volume(), self.expansion.open_axis_frontiers)
 
-    def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
+    def _learn(self, events: Events) -> None:
+        bin_ids, r_lin, r_ang = events.bins, events.r_lin, events.r_ang
         active = self.active
         for greedy in (self.sampler, self.twin):
             if greedy is not None:
@@ -344,11 +354,11 @@ class HACL(ExpandingCurriculum):
         if self.sampler.bumps is not None:
             self._bump_half_width = self.sampler.bumps.hull(self.weights, self._bump_half_width)
 
-    def _own_state(self) -> dict[str, Any]:
+    def _sampler_state(self) -> dict[str, Any]:
         twin = {} if self.twin is None else {"twin": self.twin.state_dict()}
         return {"ha_greedy": self.sampler.state_dict(), "bump_half_width": tensor(self._bump_half_width), **twin}
 
-    def _load_own_state(self, state: dict[str, Any]) -> None:
+    def _load_sampler_state(self, state: dict[str, Any]) -> None:
         self.sampler.load_state_dict(state["ha_greedy"])
         if "bump_half_width" in state:  # states written before the bump rule existed lack it (and need none)
             self._bump_half_width = state["bump_half_width"].numpy().copy()

@@ -23,7 +23,7 @@ import numpy as np
 from scipy import optimize
 from scipy.special import ndtr
 
-from hacl.curricula.base import Curriculum, register, tensor
+from hacl.curricula.base import Curriculum, Events, register, tensor
 from hacl.curricula.grid import CommandGrid
 from hacl.errors import HaclError
 
@@ -91,7 +91,8 @@ class SelfPaced(Curriculum):
         commands = self.grid.clip(x * self.grid.limits)  # a floored backward side clips too (grid.reverse_vx_limit)
         return self.grid.bin_of(commands), commands.astype(np.float32)
 
-    def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
+    def _learn(self, events: Events) -> None:
+        bin_ids, r_lin, r_ang = events.bins, events.r_lin, events.r_ang
         a = self.config.alpha
         rows = np.concatenate([self._tasks[bin_ids], (a * r_lin + (1 - a) * r_ang)[:, None]], axis=1)
         self.buffer = np.concatenate([self.buffer, rows])
@@ -127,10 +128,10 @@ class SelfPaced(Curriculum):
         if np.all(np.isfinite(result.x)) and trust(result.x) >= -1e-6:
             self.mu, self.sd = (np.array(v) for v in unpack(result.x))
 
-    def _state(self) -> dict[str, Any]:
+    def _sampler_state(self) -> dict[str, Any]:
         return {"mu": tensor(self.mu), "sd": tensor(self.sd), "buffer": tensor(self.buffer)}
 
-    def _load_state(self, state: dict[str, Any]) -> None:
+    def _load_sampler_state(self, state: dict[str, Any]) -> None:
         self.mu = state["mu"].numpy().copy()
         self.sd = state["sd"].numpy().copy()
         self.buffer = state["buffer"].numpy().copy()

@@ -6,10 +6,10 @@ the env's terrains, in the order of ``EnvConfig.terrain.kinds``, are levels of r
 env that walked farther than ``promote_distance_m`` moves up a level, and one that walked less than
 ``demote_fraction`` of the distance its command asked for (``|v_cmd| x episode length``) moves down; an
 env that climbs past the last level is sent to a random level, so that the hardest terrain never
-empties the easy ones (legged_gym). The levels are a training term of the env
-(:class:`hacl.envs.training_terms.TerrainLevels`, built from this config by
-:func:`hacl.training.terms.training_terms`); commands follow the fixed command-range schedule of
-:mod:`hacl.curricula.fixed_schedule`. Envs start spread over the levels round-robin.
+empties the easy ones (legged_gym). The levels are the curriculum's training term
+(:class:`hacl.curricula.terms.TerrainLevels`, declared by :meth:`TerrainProgression.training_terms`); commands
+follow the fixed command-range schedule of :mod:`hacl.curricula.fixed_schedule`. Envs start spread over the
+levels round-robin.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from typing import Any
 
 from hacl.curricula.base import register
 from hacl.curricula.fixed_schedule import FixedSchedule, FixedScheduleConfig
+from hacl.curricula.terms import TerrainLevels, TrainingTerm
 from hacl.errors import HaclError
 
 
@@ -42,5 +43,11 @@ class TerrainProgression(FixedSchedule):
     name = "terrain_progression"
     config_class = TerrainProgressionConfig
 
-    def _load_state(self, state: dict[str, Any]) -> None:
-        super()._load_state({k: v for k, v in state.items() if k != "moves"})  # older states held the term's
+    def training_terms(self, steps_per_iteration: int) -> tuple[TrainingTerm, ...]:
+        """The schedule's clock, then the terrain levels (drawing from this sampler's generator)."""
+        cfg = self.config
+        levels = TerrainLevels(cfg.promote_distance_m, cfg.demote_fraction, self.rng)
+        return (*super().training_terms(steps_per_iteration), levels)
+
+    def _load_sampler_state(self, state: dict[str, Any]) -> None:
+        super()._load_sampler_state({k: v for k, v in state.items() if k != "moves"})  # older states held the term's

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from hacl.curricula.base import draw_bins, normalise, register, tensor
+from hacl.curricula.base import Events, draw_bins, normalise, register, tensor
 from hacl.curricula.expansion import ExpandingCurriculum, ExpansionConfig
 from hacl.curricula.grid import CommandGrid
 from hacl.errors import HaclError
@@ -54,17 +54,18 @@ class Thompson(ExpandingCurriculum):
         bins = draw_bins(normalise(theta, self.volume(), self.config.eps), n, self.rng)
         return bins, self.grid.sample_in_cells(bins, self.half_width, self.rng)
 
-    def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
+    def _learn(self, events: Events) -> None:
+        bin_ids, r_lin, r_ang = events.bins, events.r_lin, events.r_ang
         cfg = self.config
         success = (r_lin > cfg.r_lin_threshold) & (r_ang > cfg.r_ang_threshold)
         n = self.grid.num_bins
         self.successes += np.bincount(bin_ids[success], minlength=n)
         self.failures += np.bincount(bin_ids[~success], minlength=n)
 
-    def _own_state(self) -> dict[str, Any]:
+    def _sampler_state(self) -> dict[str, Any]:
         return {"successes": tensor(self.successes), "failures": tensor(self.failures)}
 
-    def _load_own_state(self, state: dict[str, Any]) -> None:
+    def _load_sampler_state(self, state: dict[str, Any]) -> None:
         self.successes = state["successes"].numpy().copy()
         self.failures = state["failures"].numpy().copy()
 

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from hacl.curricula.base import normalise, register, tensor
+from hacl.curricula.base import Events, normalise, register, tensor
 from hacl.curricula.expansion import ExpandingCurriculum, ExpansionConfig
 from hacl.curricula.grid import CommandGrid
 from hacl.errors import HaclError
@@ -56,16 +56,17 @@ class UCB(ExpandingCurriculum):
     def probabilities(self) -> np.ndarray:
         return normalise(self.weights(), self.volume(), self.config.eps)
 
-    def _learn(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
+    def _learn(self, events: Events) -> None:
+        bin_ids, r_lin, r_ang = events.bins, events.r_lin, events.r_ang
         a = self.config.alpha
         n = self.grid.num_bins
         self.utility_sum += np.bincount(bin_ids, a * r_lin + (1 - a) * r_ang, minlength=n)
         self.counts += np.bincount(bin_ids, minlength=n)
 
-    def _own_state(self) -> dict[str, Any]:
+    def _sampler_state(self) -> dict[str, Any]:
         return {"utility_sum": tensor(self.utility_sum), "counts": tensor(self.counts)}
 
-    def _load_own_state(self, state: dict[str, Any]) -> None:
+    def _load_sampler_state(self, state: dict[str, Any]) -> None:
         self.utility_sum = state["utility_sum"].numpy().copy()
         self.counts = state["counts"].numpy().copy()
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hacl.curricula.base import Curriculum, normalise, register
+from hacl.curricula.base import Curriculum, Events, normalise, register
 
 
 @dataclass(frozen=True)
@@ -31,5 +31,5 @@ class Uniform(Curriculum):
     def probabilities(self) -> np.ndarray:
         return normalise(np.zeros(self.grid.num_bins), self.volume())
 
-    def _update(self, bin_ids: np.ndarray, r_lin: np.ndarray, r_ang: np.ndarray) -> None:
-        return None
+    def _learn(self, events: Events) -> None:
+        """Uniform sampling learns nothing."""

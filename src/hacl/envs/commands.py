@@ -15,6 +15,7 @@ from hacl.envs.buffers import Buffer, allocate, reset_episodes
 from hacl.envs.config import EnvConfig
 from hacl.envs.episodes import curriculum_signal
 from hacl.envs.heading import heading_correction, wrap_angle
+from hacl.errors import HaclError
 
 BUFFERS = (
     Buffer("commands", (3,), reset=None, doc="each env's command from the curriculum (what it judges)"),
@@ -42,10 +43,21 @@ class Commands:
         )
         allocate(self, BUFFERS, num_envs)
 
+    def _ask(self, call, *args, **kwargs):
+        """``call(...)``, one of the curriculum's methods; a sampler's own failure (a plugin's bug) is one line
+        naming the sampler and the method."""
+        try:
+            return call(*args, **kwargs)
+        except HaclError:
+            raise
+        except Exception as err:
+            name = getattr(self.curriculum, "name", type(self.curriculum).__name__)
+            raise HaclError(f"curriculum '{name}' failed in {call.__name__}: {type(err).__name__}: {err}") from err
+
     def reset(self, ids: np.ndarray, yaw: np.ndarray) -> None:
         """New commands for the envs ``ids`` (spawned facing ``yaw``), and a fresh segment."""
         if self.curriculum is not None:
-            bins, commands = self.curriculum.sample(ids)
+            bins, commands = self._ask(self.curriculum.sample, ids)
         else:
             bins, commands = np.zeros(len(ids), dtype=np.int64), np.zeros((len(ids), 3))
         self.bins[ids], self.commands[ids] = bins, commands
@@ -67,7 +79,7 @@ class Commands:
         steps = self.steps_run[ids]
         r_lin, r_ang = curriculum_signal(self.episode_r_lin[ids], self.episode_r_ang[ids], steps, np.maximum(left, 0))
         if self.curriculum is not None and len(ids):
-            self.curriculum.update(self.bins[ids], r_lin, r_ang, commands=self.commands[ids])
+            self._ask(self.curriculum.update, self.bins[ids], r_lin, r_ang, commands=self.commands[ids])
         return r_lin, r_ang
 
     def resample(self, episode_step: np.ndarray, yaw_of) -> None:
@@ -82,7 +94,7 @@ class Commands:
         self.episode_r_lin[ids] = 0.0
         self.episode_r_ang[ids] = 0.0
         self.steps_run[ids] = 0
-        self.bins[ids], self.commands[ids] = self.curriculum.sample(ids)
+        self.bins[ids], self.commands[ids] = self._ask(self.curriculum.sample, ids)
         self.target_heading[ids] = yaw_of(ids)
 
     def hold_heading(self, yaw: np.ndarray) -> None:

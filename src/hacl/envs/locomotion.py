@@ -25,6 +25,7 @@ import numpy as np
 import torch
 
 from hacl.curricula.base import Curriculum
+from hacl.curricula.terms import TrainingTerm
 from hacl.envs import observations as obs_terms
 from hacl.envs import terms
 from hacl.envs.buffers import Buffer, allocate, reset_episodes
@@ -37,7 +38,6 @@ from hacl.envs.model import build_model, leg_dofs
 from hacl.envs.motors import make_motors
 from hacl.envs.physics import make_physics
 from hacl.envs.terrain_layout import TerrainLayout
-from hacl.envs.training_terms import TrainingTerm
 from hacl.errors import HaclError
 from hacl.robots import LEGS, NUM_JOINTS
 
@@ -80,6 +80,13 @@ def env_buffers(latency_steps: int) -> tuple[Buffer, ...]:
     )
 
 
+def _not_finite(weighted: dict[str, np.ndarray], counted: np.ndarray) -> str:
+    """One line naming the reward terms that gave a non-finite reward to an env whose step counts."""
+    bad = {name: int((~np.isfinite(w[counted])).sum()) for name, w in weighted.items()}
+    named = ", ".join(f"'{name}' ({k} envs)" for name, k in bad.items() if k) or "the sum"
+    return f"reward term {named} is not finite (NaN or inf): check the term's function"
+
+
 class LocomotionEnv:
     """Velocity tracking for ``num_envs`` robots; numpy in, numpy out (see :mod:`hacl.envs.vec_env`)."""
 
@@ -88,7 +95,7 @@ class LocomotionEnv:
     ) -> None:
         self.curriculum = curriculum
         self.training_terms = tuple(training_terms)
-        """What training changes in the env as it runs (hacl.envs.training_terms), in the order they act."""
+        """What training changes in the env as it runs (hacl.curricula.terms), in the order they act."""
         self.penalty_scale = 1.0
         """Factor on every penalty term of the reward (a training term may ramp it)."""
         self.model, self.robot, terrain_geoms = build_model(config)
@@ -203,6 +210,8 @@ class LocomotionEnv:
         if cfg.only_positive_rewards:
             rewards = np.maximum(rewards, 0.0)
         rewards[bad_action | blown_up] = 0.0
+        if not np.all(np.isfinite(rewards)):
+            raise HaclError(_not_finite(weighted, ~(bad_action | blown_up)))
         self.last_joint_vel = data.state.joint_vel.copy()
         self.command.accumulate(values["tracking_lin_vel"], values["tracking_ang_vel"])
         self.episode_return += rewards

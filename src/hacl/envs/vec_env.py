@@ -16,9 +16,9 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from hacl.curricula.base import Curriculum
+from hacl.curricula.terms import TrainingTerm
 from hacl.envs.config import EnvConfig
 from hacl.envs.locomotion import LocomotionEnv
-from hacl.envs.training_terms import TrainingTerm
 
 
 class HaclVecEnv(VecEnv):
@@ -49,6 +49,17 @@ class HaclVecEnv(VecEnv):
     def training_term_stats(self) -> dict[str, float]:
         """The log statistics of the env's training terms (RMA's penalty scale, the terrain moves)."""
         return {k: float(v) for term in self.env.training_terms for k, v in term.stats().items()}
+
+    def joint_damping(self) -> float:
+        """The leg joints' passive damping now (N m s / rad, env 0's mean; a warm-up changes it over training)."""
+        return float(self.env.dof_damping[0, self.env.leg_dofs].mean())
+
+    def state_dict(self) -> dict:
+        """The env's state for a checkpoint (:meth:`LocomotionEnv.state_dict`)."""
+        return self.env.state_dict()
+
+    def load_state_dict(self, state: dict) -> None:
+        self.env.load_state_dict(state)
 
     def get_observations(self) -> TensorDict:
         return self._tensordict(self.env.observations)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from hacl.curricula.base import curriculum_config, sampler_name
+from hacl.curricula.base import curriculum_config, curriculum_row, sampler_name
 from hacl.curricula.hacl import HACLConfig
 from hacl.envs.terrains import TERRAINS
 from hacl.errors import HaclError
@@ -123,7 +123,6 @@ TABLE2_CURRICULA = (
 )
 """Table II's rows: HACL as this project reads eq. 7 (the default), as its authors' code does, as printed; the
 paper's baselines; and two controls."""
-HACL_READINGS = {"leaky": "hacl", "bump": "hacl (authors' code)", "paper": "hacl (eq. 7 as printed)"}
 PROGRESSION_TERRAINS = ("flat", "rough", "stones", "slope15", "slope20")
 """terrain_progression's levels, easiest first (its Table II row trains on them, and is evaluated on flat)."""
 PREDICTORS = ("rnn", "lstm", "gru", "cnn", "mlp")
@@ -157,13 +156,6 @@ PAPER_TABLE3 = {
 """Paper Table III (n = 5); its CoT for CNN and MLP is given only as 60x and 100x the RNN's."""
 
 
-def row_label(curriculum: CurriculumConfig) -> str:
-    """A curriculum's Table II row: its sampler, and for HACL which reading of eq. 7 it runs."""
-    if isinstance(curriculum, HACLConfig):
-        return HACL_READINGS.get(curriculum.weight_rule, f"hacl ({curriculum.weight_rule})")
-    return sampler_name(curriculum)
-
-
 @dataclass(frozen=True)
 class TrialSpec:
     """What distinguishes one run of an experiment from another."""
@@ -182,12 +174,12 @@ class TrialSpec:
     @property
     def row(self) -> str:
         """The table row the trial belongs to: its curriculum's row, and whether it trained within its motors."""
-        return row_label(self.curriculum) + (", within its motors" if self.within_motors else "")
+        return curriculum_row(self.curriculum) + (", within its motors" if self.within_motors else "")
 
     @property
     def predictor(self) -> str:
         """HACL's reward predictor (Table III's row); empty for every other sampler."""
-        return self.curriculum.predictor if isinstance(self.curriculum, HACLConfig) else ""
+        return getattr(self.curriculum, "predictor", "")
 
     @property
     def name(self) -> str:
@@ -248,7 +240,7 @@ EXPERIMENTS: dict[ExperimentName, Experiment] = {
             for c in TABLE2_CURRICULA
         ),
         reference="hacl",
-        challenger=HACL_READINGS["bump"],
+        challenger=HACLConfig(weight_rule="bump").row,
         paper=PAPER_TABLE2,
     ),
     "table3": Experiment(

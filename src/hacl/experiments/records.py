@@ -73,6 +73,8 @@ class RunRecord:
     train_minutes: float
     tracking: tuple[CommandTracking, ...]
     terrains: tuple[TerrainTopSpeed, ...]
+    trained_at: str = ""
+    """The commit(s) the run trained at (comma-separated where its resumes differ)."""
 
     def tracking_at(self, vx: float) -> CommandTracking:
         """The forward command ``vx`` (NaNs if the run's evaluation did not command it)."""
@@ -107,10 +109,17 @@ def _at(rows: list[dict[str, float]], vx: float = 0.0, wz: float = 0.0) -> dict[
 
 
 def run_record(
-    name: str, trial_spec: TrialSpec, evaluation: dict[str, Any], history: list[dict[str, float]], bins: int, row: str
+    name: str,
+    trial_spec: TrialSpec,
+    evaluation: dict[str, Any],
+    history: list[dict[str, float]],
+    bins: int,
+    row: str,
+    trained_at: str = "",
 ) -> RunRecord:
     """The record of the trial ``name`` (``trial_spec``: what the trial varies; ``bins``: its grid's cell
-    count; ``row``: its Table II row) from its ``eval.json`` contents and its training history."""
+    count; ``row``: its Table II row; ``trained_at``: its commits) from its ``eval.json`` contents and its
+    training history."""
     flat = next(iter(evaluation["results"].values()))["nominal"]
     vx_top = max(r["vx_command"] for r in flat)
     wz_top = max(r["wz_command"] for r in flat)
@@ -151,4 +160,5 @@ def run_record(
             CommandTracking(r["vx_command"], r["vx_achieved"], r["success"]) for r in flat if r["wz_command"] == 0
         ),
         terrains=tuple(terrains),
+        trained_at=trained_at,
     )

@@ -8,6 +8,7 @@ exit non-zero after everything else is written.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
@@ -34,10 +35,13 @@ from hacl.experiments.sweep import (
     Outcome,
     RayEngine,
     Trial,
+    archive_run,
     evaluation_of,
     history_of,
     is_archived,
     is_done,
+    needs_archiving,
+    pool_lock,
     record_dir,
     say,
     trained_at,
@@ -132,8 +136,13 @@ def run_experiment(name: str, config: ExperimentConfig) -> Path | None:
         for line in dry_run_lines(name, config.scale, trials, set(t.name for t in pending)):
             say(line)
         return None
+    unarchived = [t for t in trials if needs_archiving(t)]
+    for trial in unarchived:  # finished, but a sweep was killed while archiving it
+        say(f"{trial.name}: archives its finished run")
+        archive_run(trial)
     start = time.perf_counter()
-    outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}
+    with pool_lock(pool) if pending else contextlib.nullcontext():
+        outcomes = {o.name: o for o in config.make_engine().run(pending)} if pending else {}
     wall = time.perf_counter() - start
     out = Path(config.out) / name / config.scale
     out.mkdir(parents=True, exist_ok=True)
@@ -249,7 +258,7 @@ def trial_record(name: str, scale: str, trial: Trial, history: list[dict[str, fl
     """One run's record, from its trial_spec and ``eval.json``."""
     trial_spec = definitions.experiment(name).spec_of(trial.name, scale)
     bins = int(np.prod(trial.train.grid.bins))
-    return run_record(trial.name, trial_spec, evaluation_of(trial), history, bins, trial_spec.row)
+    return run_record(trial.name, trial_spec, evaluation_of(trial), history, bins, trial_spec.row, trained_at(trial))
 
 
 def plot_experiment(name: str, histories: dict[str, list[dict[str, float]]], rows: list[RunRecord], out: Path) -> None:

@@ -10,10 +10,12 @@ engine ran them. A trial that raises is retried once, then reported as failed: n
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import csv
 import dataclasses
 import json
 import multiprocessing
+import os
 import shutil
 import time
 import traceback
@@ -114,11 +116,24 @@ HISTORY_CSV = "history.csv"
 """In an archive: the run's per-iteration training and curriculum scalars (its checkpoint's history)."""
 
 
+PARTIAL = ".partial"
+"""Suffix of an archive being written: it takes its name only once whole, so a sweep killed while archiving
+leaves no archive that looks finished (the next call archives the run again)."""
+
+
+def needs_archiving(trial: Trial) -> bool:
+    """Finished in its run folder but not archived (a sweep killed while archiving it)."""
+    return trial.archive is not None and not is_archived(trial) and (trial.run_dir / "eval" / "eval.json").exists()
+
+
 def archive_run(trial: Trial) -> None:
     """Copy what a finished trial's table needs and a reader checks (config, commits, report, evaluations and the
-    per-iteration history as CSV) from its run folder to ``trial.archive``; checkpoints stay behind."""
-    run_dir, archive = trial.run_dir, trial.archive
-    archive.mkdir(parents=True, exist_ok=True)
+    per-iteration history as CSV) from its run folder to ``trial.archive``; checkpoints stay behind. Written
+    aside and renamed into place once whole."""
+    run_dir, final = trial.run_dir, trial.archive
+    archive = final.with_name(final.name + PARTIAL)
+    shutil.rmtree(archive, ignore_errors=True)  # what a killed archiving left
+    archive.mkdir(parents=True)
     for name in ARCHIVED:
         if (run_dir / name).exists():
             shutil.copy2(run_dir / name, archive / name)
@@ -131,6 +146,52 @@ def archive_run(trial: Trial) -> None:
                 text = (folder / name).read_text().replace(str(run_dir), run_dir.name)
                 (archive / folder.name / name).write_text(text)
     write_csv(archive / HISTORY_CSV, load_checkpoint(checkpoint_path(run_dir))["history"])
+    if final.exists():
+        shutil.rmtree(final)
+    os.replace(archive, final)
+
+
+POOL_LOCK = ".hacl-experiment.lock"
+"""In a pool while a sweep trains in it: the sweep's process id."""
+
+
+@contextlib.contextmanager
+def pool_lock(pool: Path):
+    """One sweep trains in a pool at a time: a second is refused in one line; a lock whose process is gone (a
+    sweep killed with -9) is taken over."""
+    pool.mkdir(parents=True, exist_ok=True)
+    lock = pool / POOL_LOCK
+    while True:
+        try:
+            handle = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            holder = _holder(lock)
+            if holder is not None:
+                raise HaclError(
+                    f"another hacl experiment (pid {holder}) is training in {pool}; let it finish, or give this one "
+                    "another --runs"
+                ) from None
+            lock.unlink(missing_ok=True)
+            continue
+        with os.fdopen(handle, "w") as f:
+            f.write(str(os.getpid()))
+        break
+    try:
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def _holder(lock: Path) -> int | None:
+    """The live process that holds ``lock``, or None (gone, or the lock unreadable: stale)."""
+    try:
+        pid = int(lock.read_text().strip())
+        os.kill(pid, 0)
+    except PermissionError:  # alive, another user's
+        return pid
+    except (OSError, ValueError):
+        return None
+    return pid
 
 
 def history_of(trial: Trial) -> list[dict[str, float]]:

@@ -89,10 +89,37 @@ def table_markdown(
         lines += switch_rule_markdown(rows, experiment)
     if experiment.per_terrain:
         lines += _terrain_table(rows)
+    lines += commits_markdown(rows, experiment.group_by)
     if failed:
         lines += ["", "## Failed runs (after one retry)", ""] + [f"- `{o.name}`: {o.error}" for o in failed]
     lines += ["", "Per-run numbers: `results.csv`; commit and config of every run: `runs.json`.", ""]
     return "\n".join(lines)
+
+
+def commits_markdown(rows: list[RunRecord], group_by: str | None) -> list[str]:
+    """The rows whose runs trained at more than one commit, each commit with its seeds: a row never mixes
+    training versions without saying so."""
+    commits: dict[str, dict[str, list[int]]] = defaultdict(lambda: defaultdict(list))
+    for r in rows:
+        if r.trained_at:
+            commits[str(getattr(r, group_by or "curriculum"))][r.trained_at].append(r.seed)
+    mixed = {row: at for row, at in commits.items() if len(at) > 1}
+    if not mixed:
+        return []
+    lines = [
+        "",
+        "## Rows trained at more than one commit",
+        "",
+        "Their seeds pool into one row only where those commits train the same numbers (the fixed-seed reference "
+        "runs of `tests/training/test_reference_runs.py`, recorded at each training-code version, say which do).",
+        "",
+    ]
+    for row, at in sorted(mixed.items()):
+        parts = [
+            f"seed{'s' if len(s) > 1 else ''} {', '.join(map(str, sorted(s)))} at {c}" for c, s in sorted(at.items())
+        ]
+        lines.append(f"- `{row}`: " + "; ".join(parts))
+    return lines
 
 
 SHARE: Bounds = (0.0, 1.0)

@@ -14,6 +14,13 @@ paper's command limits and without mjlab's own command-range curriculum. hacl's 
 imports it whenever mjlab starts, so ``train Mjlab-Velocity-Flat-Unitree-Go1-HACL`` (mjlab's own script) trains
 it, and ``--env.commands.twist.curriculum grid_adaptive`` switches the sampler. The samplers' states are saved in
 the runner's checkpoints (``infos["curricula"]``) and restored with them.
+
+The mjlab internals this module reaches (mjlab as pinned in requirements-mjlab.txt; ``MJLAB_INTERNALS``, checked
+by ``tests/integrations/test_mjlab.py`` against the installed release): ``UniformVelocityCommand``'s
+``_resample_command`` and ``_update_metrics`` (overridden), its ``time_left``, ``vel_command_b`` /
+``vel_command_w``, the ``is_heading_env`` / ``is_standing_env`` / ``is_world_env`` / ``is_forward_env`` masks and
+``metrics``; the term's ``_env`` (``max_episode_length``, ``episode_length_buf``, ``step_dt``); and the command
+manager's ``active_terms`` and ``get_term``.
 """
 
 from __future__ import annotations
@@ -35,6 +42,25 @@ from hacl.curricula import make_curriculum
 from hacl.curricula.base import Curriculum
 from hacl.curricula.grid import GridConfig
 from hacl.envs.episodes import curriculum_signal
+
+MJLAB_INTERNALS = {
+    "UniformVelocityCommand": (
+        "_resample_command",
+        "_update_metrics",
+        "time_left",
+        "vel_command_b",
+        "vel_command_w",
+        "is_heading_env",
+        "is_standing_env",
+        "is_world_env",
+        "is_forward_env",
+        "metrics",
+        "_env",
+    ),
+    "ManagerBasedRlEnv": ("max_episode_length", "episode_length_buf", "step_dt", "command_manager"),
+    "CommandManager": ("active_terms", "get_term"),
+}
+"""What this module reads or overrides of each mjlab class, past its public API."""
 
 SamplerName = Literal["hacl", "grid_adaptive", "ucb", "thompson", "alp_gmm", "self_paced", "fixed_schedule", "uniform"]
 """The command samplers of the library (rma and terrain_progression are not command samplers)."""

@@ -201,10 +201,6 @@ class TrainConfig:
         batch = self.env.num_envs * self.ppo.num_steps_per_env
         if batch < self.ppo.num_mini_batches:
             raise HaclError(f"{batch} transitions per iteration cannot fill {self.ppo.num_mini_batches} minibatches")
-        rollout = self.ppo.num_steps_per_env
-        steps = getattr(self.curriculum, "steps_per_iteration", rollout)  # RMA counts iterations in env steps
-        if steps != rollout:
-            raise HaclError(f"curriculum.steps-per-iteration ({steps}) must equal ppo.num-steps-per-env ({rollout})")
 
     def check_device(self) -> None:
         """One line if this machine cannot train on ``device`` (checked where training starts, not where a config

@@ -94,7 +94,7 @@ class StudentPolicy(nn.Module):
         self.mlp = copy.deepcopy(teacher.mlp)
         self.output = teacher.distribution.as_deterministic_output_module()
         self.policy_dim = teacher.policy_dim
-        self.history_dim = adaptation.normalizer._mean.shape[-1]
+        self.history_dim = adaptation.normalizer.mean.shape[-1]
 
     def forward(self, history: torch.Tensor) -> torch.Tensor:
         obs = (history[:, -self.policy_dim :] - self.obs_mean) / self.obs_scale

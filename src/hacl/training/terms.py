@@ -1,29 +1,20 @@
-"""Which training terms a run's config asks for (hacl.envs.training_terms): its curriculum's and the recipe's."""
+"""Which training terms a run's config asks for: its curriculum's own (:meth:`Curriculum.training_terms`) and the
+recipe's damping warm-up."""
 
 from __future__ import annotations
 
 from typing import Any
 
 from hacl.curricula.base import Curriculum
-from hacl.curricula.fixed_schedule import FixedScheduleConfig
-from hacl.curricula.rma import RMAConfig
-from hacl.curricula.terrain_progression import TerrainProgressionConfig
+from hacl.curricula.terms import TerrainLevels, TrainingTerm
 from hacl.envs.model import model_joint_damping
-from hacl.envs.training_terms import DampingWarmup, PenaltyRamp, ScheduleClock, TerrainLevels, TrainingTerm
+from hacl.envs.training_terms import DampingWarmup
 from hacl.training.config import TrainConfig
 
 
 def training_terms(config: TrainConfig, curriculum: Curriculum) -> list[TrainingTerm]:
-    """From the curriculum config: RMA's penalty ramp, a terrain progression's levels and the clock of legged_gym's
-    schedule (which rma and terrain_progression command by); and the recipe's damping warm-up."""
-    terms: list[TrainingTerm] = []
-    chosen = config.curriculum
-    if isinstance(chosen, RMAConfig):
-        terms.append(PenaltyRamp(chosen.initial_penalty_scale, chosen.penalty_exponent, chosen.steps_per_iteration))
-    if isinstance(chosen, FixedScheduleConfig) and chosen.rule == "reward":  # rma and terrain_progression too
-        terms.append(ScheduleClock(curriculum))
-    if isinstance(chosen, TerrainProgressionConfig):
-        terms.append(TerrainLevels(chosen.promote_distance_m, chosen.demote_fraction, curriculum.rng))
+    """The curriculum's own terms, counting iterations in PPO's steps per env, then the recipe's damping warm-up."""
+    terms: list[TrainingTerm] = list(curriculum.training_terms(config.ppo.num_steps_per_env))
     if config.damping_warmup_iterations > 0:
         start = model_joint_damping(config.env)
         terms.append(DampingWarmup(config.damping_warmup_iterations, config.ppo.num_steps_per_env, start))

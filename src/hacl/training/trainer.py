@@ -32,12 +32,12 @@ from rsl_rl.utils.log_writer import LogWriter
 from tensordict import TensorDict
 from torch.utils.tensorboard import SummaryWriter
 
+from hacl.adapters.rsl_rl import rollout_observations, use_fast_update
 from hacl.envs.observations import ACTOR_GROUPS, CRITIC_GROUPS, POLICY_DIM, STUDENT_GROUP
 from hacl.envs.vec_env import HaclVecEnv
 from hacl.errors import HaclError
 from hacl.serialization import plain
 from hacl.training.config import TrainConfig
-from hacl.training.fast_update import use_fast_update
 from hacl.training.models import Distillation, StudentPolicy, TeacherActor, adaptation_module
 from hacl.training.run_folder import (
     CHECKPOINT_FORMAT,
@@ -179,7 +179,7 @@ class Trainer:
             "learning_rate": self.alg.learning_rate,
             "student": self.distillation.state_dict(),
             "curriculum": self.curriculum.state_dict(),
-            "env": self.env.env.state_dict(),
+            "env": self.env.state_dict(),
             "torch_rng": self.torch_rng,
             "history": self.history,
         }
@@ -200,7 +200,7 @@ class Trainer:
             use_fast_update(self.alg)
             self.distillation.load_state_dict(state["student"])
             self.curriculum.load_state_dict(state["curriculum"])
-            self.env.env.load_state_dict(moved_into_the_env(state))
+            self.env.load_state_dict(moved_into_the_env(state))
         self.alg.learning_rate = state["learning_rate"]
         self.torch_rng = state["torch_rng"]
         self.iteration = int(state["iteration"])
@@ -255,7 +255,7 @@ class Trainer:
                     "perf/update_s": elapsed - collect,
                     "perf/wall_s": wall_before + time.perf_counter() - began,
                     "ppo/learning_rate": float(self.alg.learning_rate),
-                    "env/joint_damping": float(self.env.env.dof_damping[0, self.env.env.leg_dofs].mean()),
+                    "env/joint_damping": self.env.joint_damping(),
                     "iteration": float(self.iteration),
                 }
                 self.history.append(metrics)
@@ -303,7 +303,7 @@ class Trainer:
         collected = time.perf_counter()
         with self._update_autocast():
             losses = self.alg.update()
-            losses |= self.distillation.update(self.alg.storage.observations)
+            losses |= self.distillation.update(rollout_observations(self.alg))
         return obs, _mean_logs(logs) | {k if "/" in k else f"loss/{k}": float(v) for k, v in losses.items()}, collected
 
     def _dagger_iteration(self, obs: TensorDict, steps: int) -> tuple[TensorDict, dict[str, float], float]:

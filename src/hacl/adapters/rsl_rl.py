@@ -1,4 +1,18 @@
-"""PPO's update made cheaper without changing a single value it computes (:func:`use_fast_update`).
+"""Every rsl-rl internal hacl reaches past rsl-rl's public API, in one place (rsl-rl-lib as pinned in
+constraints.txt; ``tests/adapters/test_rsl_rl.py`` checks each against the installed release, so that an
+upgrade breaks here, in one place):
+
+- ``RolloutStorage.mini_batch_generator`` is replaced per storage (:func:`use_fast_update`), and our generator
+  builds ``RolloutStorage.Batch`` from the storage's fields (``observations``, ``actions``, ``values``,
+  ``advantages``, ``returns``, ``actions_log_prob``, ``distribution_params``, ``num_envs``,
+  ``num_transitions_per_env``, ``device``);
+- ``PPO.storage.observations``, the rollout's (steps, envs) observation groups, feeds the student's distillation
+  (:func:`rollout_observations`);
+- ``PPO.optimizer``'s param groups get ``foreach``;
+- ``MLPModel._get_latent_dim``, which ``MLPModel.__init__`` sizes its MLP by, and ``MLPModel.get_latent`` are
+  overridden by :class:`hacl.training.models.TeacherActor` (the privileged encoder's latent joins the policy's).
+
+PPO's update made cheaper without changing a single value it computes (:func:`use_fast_update`):
 
 - Minibatches as contiguous slices of one shuffled copy of the rollout. rsl-rl's
   ``RolloutStorage.mini_batch_generator`` draws one permutation per update and, for every epoch and
@@ -17,6 +31,7 @@ from functools import partial
 import torch
 from rsl_rl.algorithms import PPO
 from rsl_rl.storage import RolloutStorage
+from tensordict import TensorDict
 
 
 def contiguous_mini_batches(
@@ -49,6 +64,11 @@ def contiguous_mini_batches(
                 old_actions_log_prob=log_prob[part],
                 old_distribution_params=tuple(p[part] for p in distribution),
             )
+
+
+def rollout_observations(alg: PPO) -> TensorDict:
+    """The last rollout's observation groups, (steps, envs) per group, as PPO's storage holds them."""
+    return alg.storage.observations
 
 
 def use_fast_update(alg: PPO) -> None:
