@@ -110,16 +110,23 @@ def commits_markdown(rows: list[RunRecord], group_by: str | None) -> list[str]:
         "",
         "## Rows trained at more than one commit",
         "",
-        "Their seeds pool into one row only where those commits train the same numbers (the fixed-seed reference "
-        "runs of `tests/training/test_reference_runs.py`, recorded at each training-code version, say which do).",
+        "Their seeds pool into one row only where those commits train the same numbers: the fixed-seed reference "
+        "runs (`tests/training/test_reference_runs.py`) hold every commit that does not change what is trained to "
+        "the same checkpoints.",
         "",
     ]
     for row, at in sorted(mixed.items()):
         parts = [
-            f"seed{'s' if len(s) > 1 else ''} {', '.join(map(str, sorted(s)))} at {c}" for c, s in sorted(at.items())
+            f"seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, sorted(seeds)))} at {_short(shas)}"
+            for shas, seeds in sorted(at.items())
         ]
         lines.append(f"- `{row}`: " + "; ".join(parts))
     return lines
+
+
+def _short(commits: str) -> str:
+    """``a, b`` of full commit hashes as their 7-character short forms."""
+    return ", ".join(sha.strip()[:7] for sha in commits.split(","))
 
 
 SHARE: Bounds = (0.0, 1.0)
