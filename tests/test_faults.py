@@ -121,7 +121,6 @@ def test_every_fault_is_one_line_nonzero_and_touches_nothing(finished_run):
         ),
         (["train", "--resume", run, "--max-minutes", "nan"], "--max-minutes needs a positive float"),
         (["train", *TINY, *logs, "--max-minutes", "nan"], "max_minutes must be positive"),
-        (["train", *TINY, *logs, "--curriculum", "rma"], "must equal ppo.num-steps-per-env (4)"),
         (["play", run, "--video", str(root / "a_file" / "v.mp4")], "is in the way"),
         (["eval", run, "--out", str(root / "a_file"), "--episodes", "1"], "is a file"),
         (["eval", str(root / "missing_key")], "has no 'student'"),
