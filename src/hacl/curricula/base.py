@@ -33,7 +33,7 @@ class Events:
     bins: np.ndarray
     """(n,) int64: each event's bin."""
     r_lin: np.ndarray
-    """(n,) its linear tracking signal (hacl.envs.episodes.curriculum_signal)."""
+    """(n,) its linear tracking signal (hacl.curricula.signal.curriculum_signal)."""
     r_ang: np.ndarray
     """(n,) its angular tracking signal."""
     commands: np.ndarray | None = None

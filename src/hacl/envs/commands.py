@@ -3,7 +3,7 @@ signal the curriculum learns from.
 
 A *segment* is the stretch of an episode under one command: the whole episode, or ``command_resample_s`` of it
 when commands are resampled. The part sums each segment's tracking rewards and, when the segment ends, hands
-the curriculum one event (``curriculum.update``) with the signal of :func:`hacl.envs.episodes.curriculum_signal`.
+the curriculum one event (``curriculum.update``) with the signal of :func:`hacl.curricula.signal.curriculum_signal`.
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from hacl.curricula.base import Curriculum
+from hacl.curricula.signal import curriculum_signal
 from hacl.envs.buffers import Buffer, allocate, reset_episodes
 from hacl.envs.config import EnvConfig
-from hacl.envs.episodes import curriculum_signal
 from hacl.envs.heading import heading_correction, wrap_angle
 from hacl.errors import HaclError
 

@@ -41,7 +41,7 @@ from mjlab.tasks.velocity.rl import VelocityOnPolicyRunner
 from hacl.curricula import make_curriculum
 from hacl.curricula.base import Curriculum
 from hacl.curricula.grid import GridConfig
-from hacl.envs.episodes import curriculum_signal
+from hacl.curricula.signal import curriculum_signal
 
 MJLAB_INTERNALS = {
     "UniformVelocityCommand": (
