@@ -40,9 +40,8 @@ class FullBox(Curriculum):
         return None
 
 
-@dataclass(frozen=True)
-class FailingBoxConfig:
-    forward_only: bool = False
+class FailingBoxConfig(FullBoxConfig):
+    """Its own config class: a sampler's config names its sampler."""
 
 
 class FailingBox(FullBox):

@@ -34,7 +34,7 @@ from hacl.envs.config import EnvConfig, with_robot_defaults
 from hacl.envs.episodes import episode_log
 from hacl.envs.events import RandomizationEvents
 from hacl.envs.heading import yaw_angle
-from hacl.envs.model import build_model, leg_dofs
+from hacl.envs.model import build_model
 from hacl.envs.motors import make_motors
 from hacl.envs.physics import make_physics
 from hacl.envs.terrain_layout import TerrainLayout
@@ -126,7 +126,7 @@ class LocomotionEnv:
         self.terrain = TerrainLayout(model, terrain_geoms, self.physics.expand("geom_pos"), config.terrain)
         self.events = RandomizationEvents(config, self.physics, model, self.robot, self.terrain, self.rng)
         self.dof_damping = self.physics.expand("dof_damping")  # no set_const input: writable at any step
-        self.leg_dofs = leg_dofs(model)
+        self.leg_dofs = self.events.leg_dofs
         self.physics.set_const()
         self.latency_steps = max(config.randomization.max_latency_steps, 0) + 1
         self.buffers = env_buffers(self.latency_steps)
