@@ -64,7 +64,7 @@ def test_unknown_curriculum_is_one_line_and_exit_2(tmp_path):
 def test_bad_option_and_impossible_grid_are_one_line(tmp_path):
     result = _run_cli("testbed", "--out", str(tmp_path / "x"), "--samplers", "hacl:predictor=transformer")
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert result.stderr.count("\n") == 1 and "unknown predictor 'transformer'" in result.stderr
+    assert result.stderr.count("\n") == 1 and "predictor must be one of 'rnn'" in result.stderr
     result = _run_cli("testbed", "--out", str(tmp_path / "x"), "--grid.limits", "0.5", "1", "4")
     assert result.returncode == 2 and "initial vx half-width 1.0" in result.stderr
     assert "Traceback" not in result.stderr

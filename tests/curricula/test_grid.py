@@ -6,6 +6,7 @@ import pytest
 from hacl.curricula.expansion import ExpansionConfig, RangeExpansion
 from hacl.curricula.grid import CommandGrid, GridConfig
 from hacl.errors import HaclError
+from hacl.serialization import build_config
 
 # A small grid whose cells are unit cubes: x in [-2, 2] (4 cells), y and z in [-1, 1] (2 cells each).
 SMALL = GridConfig(limits=(2.0, 1.0, 1.0), bins=(4, 2, 2), initial=(0.5, 0.5, 0.5), step=(0.5, 0.5, 0.5))
@@ -194,7 +195,7 @@ def test_impossible_grids_raise_one_clear_error(kwargs, message):
 def test_expansion_needs_a_positive_window_and_a_known_rule():
     with pytest.raises(HaclError, match="min_episodes"):
         ExpansionConfig(min_episodes=0)
-    with pytest.raises(HaclError, match="success_rule"):
-        ExpansionConfig(success_rule="median")
+    with pytest.raises(HaclError, match="success_rule must be one of 'mean', 'share', got 'median'"):
+        build_config(ExpansionConfig, {"success_rule": "median"}, "expansion")
     with pytest.raises(HaclError, match="success_share"):
         ExpansionConfig(success_share=0.0)

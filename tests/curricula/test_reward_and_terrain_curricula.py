@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hacl.curricula import make_curriculum
-from hacl.curricula.base import build_config, curriculum_config
+from hacl.curricula.base import curriculum_config
 from hacl.curricula.rma import RMAConfig
 from hacl.curricula.terms import PenaltyRamp, TerrainLevels
 from hacl.envs.config import EnvConfig
@@ -16,6 +16,7 @@ from hacl.envs.locomotion import LocomotionEnv
 from hacl.envs.randomization import RandomizationConfig
 from hacl.envs.terrains import PARKED_DEPTH, TerrainConfig
 from hacl.errors import HaclError
+from hacl.serialization import build_config
 from hacl.training.config import TrainConfig
 from hacl.training.terms import training_terms
 

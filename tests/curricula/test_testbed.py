@@ -27,7 +27,7 @@ def test_the_comparison_resolves_each_sampler_once_into_its_typed_config():
     config = SurrogateComparisonConfig(samplers=("hacl:predictor=lstm,kappa=0.1", "ucb"))
     assert config.variants["hacl:predictor=lstm,kappa=0.1"] == HACLConfig(predictor="lstm", kappa=0.1)
     assert type(config.variants["ucb"]).sampler_name == "ucb"
-    with pytest.raises(HaclError, match="kappa must be a float"):
+    with pytest.raises(HaclError, match="kappa must be a number"):
         SurrogateComparisonConfig(samplers=("hacl:kappa=fast",))
 
 

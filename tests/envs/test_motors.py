@@ -12,6 +12,7 @@ from hacl.envs.motors import ClippedMotors, DcMotors, MotorConfig, MotorEnvelope
 from hacl.envs.randomization import RandomizationConfig
 from hacl.errors import HaclError
 from hacl.robots import get_robot
+from hacl.serialization import build_config
 
 GO1 = get_robot("go1")
 STILL = dict(push_interval_s=0.0, stagger_episodes=False)
@@ -94,11 +95,11 @@ def test_the_pd_gains_the_env_randomised_are_kept_between_steps():
 
 
 @pytest.mark.parametrize(
-    "fields", [{"no_load_speed": (30.0, 0.0, 20.0)}, {"stall_torque": (23.7, -1.0, 35.0)}, {"envelope": "dq"}]
+    "fields", [{"no_load_speed": [30.0, 0.0, 20.0]}, {"stall_torque": [23.7, -1.0, 35.0]}, {"envelope": "dq"}]
 )
 def test_a_bad_motor_parameter_is_refused(fields):
     with pytest.raises(HaclError, match="motor"):
-        MotorConfig(**fields)
+        build_config(MotorConfig, fields, "motor")  # as a config file holds them
 
 
 @pytest.mark.integration

@@ -257,8 +257,7 @@ def test_the_motors_experiment_trains_the_two_fastest_rows_within_their_motors_b
     for trial in within:
         assert trial.train.env.motor.envelope == "dc" and trial.train.env.randomization.joint_friction == (0.9, 1.1)
     assert trials["go1_grid_adaptive_seed0"].train.env.motor.envelope == "clip"  # Table II's own run, shared
-    spec = definitions.EXPERIMENTS["motors"].spec_of("go1_hacl-gru-bump_motors_seed1", "hour")
-    assert spec.row == "hacl (authors' code), within its motors"
+    assert trials["go1_hacl-gru-bump_motors_seed1"].spec.row == "hacl (authors' code), within its motors"
 
 
 def test_one_sweep_trains_in_a_pool_at_a_time_and_a_killed_sweeps_lock_is_taken_over(tmp_path):

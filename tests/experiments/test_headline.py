@@ -10,6 +10,7 @@ from hacl.experiments.records import run_record
 from hacl.experiments.run import trial_record
 from hacl.experiments.sweep import history_of, is_archived
 from hacl.experiments.tables import headline_markdown
+from hacl.experiments.trial import TrialSpec
 
 ROOT = Path(__file__).parents[2]
 BLOCK = re.compile(r"<!-- (results/\S+/headline\.md) -->\n(.*?)<!-- end of \1 -->", re.DOTALL)
@@ -27,7 +28,7 @@ def _flat(vx_at_6, vx_at_7, success_at_7):
 
 def _record(name, curriculum, vx_at_7, success_at_7):
     history = [{"iteration": 1.0, "curriculum/vx_max": 1.0}]
-    return run_record(name, definitions.TrialSpec(), _flat(6.0, vx_at_7, success_at_7), history, 2000, curriculum)
+    return run_record(name, TrialSpec(), _flat(6.0, vx_at_7, success_at_7), history, 2000, curriculum)
 
 
 def test_headline_gives_each_seeds_value_below_five_seeds_and_an_interval_in_range_from_five():

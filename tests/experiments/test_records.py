@@ -10,7 +10,7 @@ from scipy import stats
 
 from hacl.curricula.base import curriculum_config
 from hacl.evaluation.statistics import NON_NEGATIVE, format_ci, over_seeds
-from hacl.experiments.definitions import EXPERIMENTS, TrialSpec
+from hacl.experiments.definitions import EXPERIMENTS
 from hacl.experiments.records import run_record
 from hacl.experiments.tables import (
     commits_markdown,
@@ -20,6 +20,7 @@ from hacl.experiments.tables import (
     verdict,
     welch,
 )
+from hacl.experiments.trial import TrialSpec
 
 
 def _row(vx, wz, achieved, success):

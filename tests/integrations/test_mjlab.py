@@ -117,3 +117,18 @@ def test_an_unknown_sampler_option_is_one_line_naming_it():
     cfg.commands["twist"].curriculum_options = {"no_such_option": 1}
     with pytest.raises(HaclError, match="has no option 'no_such_option'"):
         ManagerBasedRlEnv(cfg, device="cpu")
+
+
+def test_an_installed_plugin_curriculum_is_a_task_of_its_own(tmp_path):
+    from tests.plugin_package import plugin_site, run_with
+
+    code = (
+        "from mjlab.envs import ManagerBasedRlEnv; from mjlab.tasks.registry import list_tasks;"
+        "from hacl.integrations.mjlab import TASKS, curriculum_terms, go1_flat_env_cfg;"
+        "cfg = go1_flat_env_cfg('full_box'); cfg.scene.num_envs = 2;"
+        "term = curriculum_terms(ManagerBasedRlEnv(cfg, device='cpu'))['twist'];"
+        "print(TASKS['full_box'] in list_tasks(), TASKS['full_box'], term.sampler.name)"
+    )
+    done = run_with(plugin_site(tmp_path / "site"), "-c", code)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[-3:] == ["True", "Mjlab-Velocity-Flat-Unitree-Go1-FullBox", "full_box"]

@@ -2,36 +2,49 @@
 field always wins."""
 
 import dataclasses
-import typing
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
 from hacl.cli import _parse
-from hacl.curricula.grid import CommandGrid, GridConfig
+from hacl.curricula.grid import CommandGrid
 from hacl.errors import HaclError
-from hacl.training.config import PRESETS, PresetName, TrainConfig, apply_preset, default_preset
+from hacl.serialization import plain
+from hacl.training.config import PRESETS, TrainConfig, apply_preset, default_preset
 from hacl.training.trainer import Trainer, rsl_rl_config
 
 
-def test_paper_is_the_papers_setup_and_cpu_adds_the_recipe_at_two_core_size():
+def _options(config: TrainConfig) -> dict[str, object]:
+    """A config's options as dotted names (``env.heading_gain``) and their plain values."""
+
+    def flat(data: dict, prefix: str = "") -> dict[str, object]:
+        out: dict[str, object] = {}
+        for key, value in data.items():
+            out |= flat(value, f"{prefix}{key}.") if isinstance(value, dict) else {prefix + key: value}
+        return out
+
+    return flat(plain(config))
+
+
+@pytest.mark.parametrize("preset", [p for p in PRESETS if p != "paper"])
+def test_every_option_a_preset_changes_from_the_papers_setup_is_documented(preset):
+    paper, preset_config = _options(apply_preset(TrainConfig(), "paper")), _options(apply_preset(TrainConfig(), preset))
+    changed = {k for k in paper if paper[k] != preset_config[k]} - {"preset"}
+    assert changed  # a preset that changes nothing would be the paper's under another name
+    text = (Path(__file__).parents[2] / "docs" / "training.md").read_text()
+    assert not {k for k in changed if f"`{k}" not in text}, "a preset option docs/training.md does not name"
+
+
+def test_the_paper_preset_is_the_papers_setup_and_the_cpu_one_keeps_its_cells():
     paper = apply_preset(TrainConfig(), "paper")
     assert paper == dataclasses.replace(TrainConfig(), preset="paper")
+    assert (paper.env.num_envs, paper.policy.hidden_dims, paper.grid.limits) == (4096, (512, 256, 128), (7, 1, 4))
     cpu = apply_preset(TrainConfig(), "cpu")
-    assert cpu.preset == "cpu" and cpu.env.num_envs == 1024 and cpu.policy.hidden_dims == (256, 128, 64)
-    assert cpu.env.heading_gain == 1.0 and TrainConfig().env.heading_gain == 0.0
-    assert cpu.env.rewards.tracking_progress is None and TrainConfig().env.rewards.tracking_progress == 0.0
-    assert (cpu.student.dagger_interval, cpu.student.dagger_start) == (5, 300)
-    assert TrainConfig().student.dagger_interval == 0
-    assert cpu.damping_warmup_iterations == 400 and TrainConfig().damping_warmup_iterations == 0
-    assert (
-        cpu.grid.reverse_vx_limit == 1.0 and cpu.grid.limits == (7.0, 1.0, 2.0) and TrainConfig().grid == GridConfig()
-    )
-    np.testing.assert_allclose(CommandGrid(cpu.grid).cell_width, CommandGrid().cell_width)  # the paper's cells
+    np.testing.assert_allclose(CommandGrid(cpu.grid).cell_width, CommandGrid().cell_width)  # a smaller box
     with pytest.raises(HaclError, match="unknown preset 'tpu'"):
         apply_preset(TrainConfig(), "tpu")
-    assert set(typing.get_args(PresetName)) == set(PRESETS)
 
 
 def test_gpu_is_the_cpu_recipe_at_the_papers_size_on_cuda(monkeypatch):

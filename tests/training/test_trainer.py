@@ -10,12 +10,12 @@ import torch
 import yaml
 
 from hacl.curricula.base import curriculum_config
-from hacl.curricula.hacl import HACLConfig
 from hacl.envs import EnvConfig
 from hacl.envs.model import model_joint_damping
 from hacl.envs.terrains import TerrainConfig
 from hacl.errors import HaclError
 from hacl.provenance import commit, versions
+from hacl.serialization import build_config
 from hacl.training.config import PolicyConfig, StudentConfig, TrainConfig
 from hacl.training.run_folder import (
     CHECKPOINT_FORMAT,
@@ -182,8 +182,8 @@ def test_bad_training_config_is_one_clear_error():
         EnvConfig(num_envs=-4)
     with pytest.raises(HaclError, match="str is not the config of a registered curriculum"):
         dataclasses.replace(SMALL, curriculum="hcal")
-    with pytest.raises(HaclError, match="unknown predictor"):
-        dataclasses.replace(SMALL, curriculum=HACLConfig(predictor="transformer"))
+    with pytest.raises(HaclError, match=r"curriculum\.predictor must be one of"):
+        build_config(TrainConfig, {"curriculum": {"name": "hacl", "predictor": "transformer"}}, "a config")
     with pytest.raises(HaclError, match="iterations"):
         TrainConfig(iterations=0)
     for interval, start in ((1, 0), (-2, 0), (4, -1)):

@@ -10,7 +10,6 @@ A curriculum is a side channel of the env: the env asks it for commands when env
 from __future__ import annotations
 
 import dataclasses
-import typing
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import Any, ClassVar
@@ -21,6 +20,7 @@ import yaml
 
 from hacl.curricula.grid import AXES, CommandGrid, GridConfig
 from hacl.errors import HaclError
+from hacl.serialization import build_config, tag
 
 STATE_FORMAT = 1
 EnvIds = np.ndarray | torch.Tensor | Sequence[int] | int
@@ -259,7 +259,7 @@ def register(cls: type[Curriculum]) -> type[Curriculum]:
     sampler it configures: in a TrainConfig, a YAML run folder and a checkpoint.
     """
     CURRICULA[cls.name] = cls
-    cls.config_class.sampler_name = cls.name
+    tag(cls.config_class, cls.name)
     return cls
 
 
@@ -283,56 +283,6 @@ def curriculum_label(config: Any) -> str:
     return getattr(config, "label", None) or sampler_name(config)
 
 
-def _scalar_type(kind: Any) -> type | None:
-    """int, float, str or bool when a field is annotated as one of them (or as it or None)."""
-    options = [a for a in typing.get_args(kind) if a is not type(None)] if typing.get_args(kind) else [kind]
-    return options[0] if len(options) == 1 and options[0] in (int, float, str, bool) else None
-
-
-def _is_a(value: Any, kind: type) -> bool:
-    if kind is float:
-        return isinstance(value, int | float) and not isinstance(value, bool)
-    return isinstance(value, kind) and (kind is bool or not isinstance(value, bool))
-
-
-def build_config(config_class: type, overrides: dict[str, Any], where: str) -> Any:
-    """A frozen config dataclass from plain data; nested dataclass fields accept dicts, and a field typed as a
-    union of curriculum configs accepts a dict with the sampler's ``name`` (as :func:`hacl.serialization.plain`
-    writes it). A wrong name, key or type is one :class:`HaclError` naming the field."""
-    fields = {f.name: f for f in dataclasses.fields(config_class)}
-    hints = typing.get_type_hints(config_class)
-    values = {}
-    removed = getattr(config_class, "REMOVED_OPTIONS", ())
-    for key, value in overrides.items():
-        if key in removed:  # an older config's option this version no longer has: read and ignored
-            continue
-        if key not in fields:
-            raise HaclError(f"{where} has no option '{key}' (options: {', '.join(fields)})")
-        kind = hints[key]
-        if isinstance(value, dict) and "name" in value and _is_config_union(kind):
-            value = dict(value)
-            name = value.pop("name")
-            if name not in CURRICULA:
-                raise HaclError(f"{where}.{key}: unknown curriculum '{name}' (known: {', '.join(sorted(CURRICULA))})")
-            value = build_config(CURRICULA[name].config_class, value, f"{where}.{key}")
-        elif isinstance(value, dict) and dataclasses.is_dataclass(kind):
-            value = build_config(kind, value, f"{where}.{key}")
-        scalar = _scalar_type(kind)
-        if scalar is not None and value is not None and not _is_a(value, scalar):
-            raise HaclError(f"{where}.{key} must be a {scalar.__name__}, got {value!r}")
-        values[key] = value
-    try:
-        return config_class(**values)
-    except TypeError as err:
-        raise HaclError(f"{where}: {err}") from None
-
-
-def _is_config_union(kind: Any) -> bool:
-    args = typing.get_args(kind)
-    members = [typing.get_args(a)[0] if typing.get_origin(a) is typing.Annotated else a for a in args]
-    return bool(members) and all(hasattr(m, "sampler_name") for m in members)
-
-
 def make_curriculum(
     name: str,
     grid: GridConfig | CommandGrid | None = None,
@@ -347,7 +297,8 @@ def make_curriculum(
     if config is None:
         config = build_config(cls.config_class, overrides, f"curriculum '{name}'")
     elif overrides:
-        config = dataclasses.replace(config, **overrides)
+        options = {f.name: getattr(config, f.name) for f in dataclasses.fields(config)}
+        config = build_config(type(config), options | overrides, f"curriculum '{name}'")
     if not isinstance(grid, CommandGrid):
         grid = CommandGrid(grid)
     return cls(grid, config, seed)

@@ -58,10 +58,6 @@ class ExpansionConfig:
     def __post_init__(self) -> None:
         if self.min_episodes < 1:
             raise HaclError(f"expansion.min_episodes must be >= 1, got {self.min_episodes}")
-        if self.judged_on not in ("core", "edge"):
-            raise HaclError(f"expansion.judged_on must be 'core' or 'edge', got {self.judged_on!r}")
-        if self.success_rule not in ("mean", "share"):
-            raise HaclError(f"expansion.success_rule must be 'mean' or 'share', got {self.success_rule!r}")
         if not 0 < self.success_share <= 1:
             raise HaclError(f"expansion.success_share must lie in (0, 1], got {self.success_share}")
 

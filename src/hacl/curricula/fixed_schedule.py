@@ -37,10 +37,8 @@ class FixedScheduleConfig:
     """Episodes between two widenings under the episodes rule."""
 
     def __post_init__(self) -> None:
-        if self.rule not in ("reward", "episodes"):
-            raise HaclError(f"unknown fixed_schedule rule '{self.rule}' (known: reward, episodes)")
-        if not self.grow_axes or not set(self.grow_axes) <= set(AXES):
-            raise HaclError(f"fixed_schedule.grow_axes must name some of {', '.join(AXES)}, got {self.grow_axes}")
+        if not self.grow_axes:
+            raise HaclError(f"fixed_schedule.grow_axes must name some of {', '.join(AXES)}")
         if self.every_episodes < 1:
             raise HaclError("fixed_schedule.every_episodes must be >= 1")
 

@@ -58,11 +58,6 @@ class GridAdaptiveConfig:
 
     def __post_init__(self) -> None:
         check_local_range(self.local_range, "grid_adaptive")
-        if self.initial_cells not in ("overlap", "centre") or self.commands_in not in ("box", "cell"):
-            raise HaclError(
-                "grid_adaptive.initial_cells must be 'overlap' or 'centre' and commands_in 'box' or 'cell', "
-                f"got {self.initial_cells!r} and {self.commands_in!r}"
-            )
         if not 0 < self.bump <= 1:
             raise HaclError(f"grid_adaptive.bump must lie in (0, 1], got {self.bump}")
 

@@ -44,13 +44,8 @@ from hacl.curricula.base import Events, normalise, register, tensor
 from hacl.curricula.expansion import ExpandingCurriculum, ExpansionConfig
 from hacl.curricula.grid import CommandGrid
 from hacl.curricula.grid_adaptive import NeighbourBumps, check_local_range
-from hacl.curricula.predictors import PREDICTORS, RewardPredictor, detach_state, make_predictor
+from hacl.curricula.predictors import PredictorName, RewardPredictor, detach_state, make_predictor
 from hacl.errors import HaclError
-
-PredictorName = Literal["rnn", "lstm", "gru", "mlp", "cnn"]
-WEIGHT_RULES = ("leaky", "paper", "centered", "bump")
-RANKINGS = ("spread", "absolute")
-
 
 WEIGHT_RULE_ROWS = {"leaky": "hacl", "bump": "hacl (authors' code)", "paper": "hacl (eq. 7 as printed)"}
 """The Table II row of each reading of eq. 7 the tables train."""
@@ -135,15 +130,8 @@ class HACLConfig:
         return f"hacl-{self.predictor}{rule}"
 
     def __post_init__(self) -> None:
-        for name in (self.predictor, self.compare_predictor):
-            if name is not None and name not in PREDICTORS:
-                raise HaclError(f"unknown predictor '{name}' (known: {', '.join(PREDICTORS)})")
-        if self.weight_rule not in WEIGHT_RULES:
-            raise HaclError(f"unknown weight_rule '{self.weight_rule}' (known: {', '.join(WEIGHT_RULES)})")
         if not 0.0 <= self.alpha <= 1.0:
             raise HaclError(f"hacl.alpha must lie in [0, 1], got {self.alpha}")
-        if self.ranking not in RANKINGS:
-            raise HaclError(f"unknown ranking '{self.ranking}' (known: {', '.join(RANKINGS)})")
         if min(self.kappa, self.eps, self.temperature, self.spread_temperature) <= 0:
             raise HaclError(
                 f"hacl.kappa, eps, temperature and spread_temperature must be positive, got {self.kappa}, "

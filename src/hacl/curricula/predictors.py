@@ -16,12 +16,15 @@ Every predictor outputs rewards in (0, 1) through a sigmoid, as the tracking rew
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+import typing
+from typing import Any, ClassVar, Literal
 
 import torch
 from torch import nn
 
-PREDICTORS = ("rnn", "lstm", "gru", "mlp", "cnn")
+PredictorName = Literal["rnn", "lstm", "gru", "mlp", "cnn"]
+"""The reward predictors: recurrent (rnn, lstm, gru) and the non-history ablations (mlp, cnn)."""
+PREDICTORS: tuple[PredictorName, ...] = typing.get_args(PredictorName)
 State = torch.Tensor | tuple[torch.Tensor, torch.Tensor] | None
 
 

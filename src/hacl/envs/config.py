@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -17,8 +18,9 @@ from hacl.robots.facts import RobotSpec
 
 MODEL_DAMPING = "model"
 """``EnvConfig.joint_damping``'s value for the robot model's own joint damping."""
-BACKENDS = ("cpu", "warp")
+Backend = Literal["cpu", "warp"]
 """Physics engines behind hacl.envs.physics: mujoco.batch on the CPU, MuJoCo Warp."""
+BACKENDS: tuple[Backend, ...] = typing.get_args(Backend)
 
 
 @dataclass(frozen=True)
@@ -39,8 +41,6 @@ class SolverConfig:
     """Threads of the batched stepper (0: every core)."""
 
     def __post_init__(self) -> None:
-        if self.cone not in ("pyramidal", "elliptic"):
-            raise HaclError(f"unknown solver cone '{self.cone}' (known: pyramidal, elliptic)")
         if self.iterations < 1 or self.ls_iterations < 1 or self.nthread < 0:
             raise HaclError("solver: iterations and ls_iterations must be >= 1, nthread >= 0")
 
@@ -114,7 +114,7 @@ class EnvConfig:
     """Policy observations stacked in the student's history group."""
     seed: int = 0
     """Seed of the env's randomness (training sets it to the run's seed)."""
-    backend: Literal["cpu", "warp"] = "cpu"
+    backend: Backend = "cpu"
     """Physics engine: 'cpu' (mujoco.batch, MuJoCo's C engine on the CPU's threads) or 'warp' (MuJoCo Warp on a
     GPU or Warp's CPU device; pip install -e ".[gpu]"). See hacl.envs.physics."""
     warp_device: str | None = None
@@ -136,8 +136,6 @@ class EnvConfig:
                 "action_clip and contact_force_threshold must be positive and max_tilt in (0, pi], got "
                 f"{self.action_clip}, {self.contact_force_threshold} and {self.max_tilt}"
             )
-        if self.backend not in BACKENDS:
-            raise HaclError(f"unknown physics backend '{self.backend}' (known: {', '.join(BACKENDS)})")
         if self.push_interval_s < 0 or self.push_velocity < 0:
             raise HaclError("push_interval_s and push_velocity must be >= 0")
         if self.heading_gain < 0 or self.heading_correction_limit < 0:

@@ -32,7 +32,6 @@ from hacl.errors import HaclError
 from hacl.robots.facts import JOINTS_PER_LEG, LEGS, RobotSpec
 
 Envelope = Literal["clip", "dc"]
-ENVELOPES: tuple[Envelope, ...] = ("clip", "dc")
 
 
 @dataclass(frozen=True)
@@ -49,8 +48,6 @@ class MotorConfig:
     published velocity limit."""
 
     def __post_init__(self) -> None:
-        if self.envelope not in ENVELOPES:
-            raise HaclError(f"unknown motor envelope '{self.envelope}' (known: {', '.join(ENVELOPES)})")
         for name in ("stall_torque", "no_load_speed"):
             values = getattr(self, name)
             if values is None:

@@ -16,13 +16,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from hacl.curricula.base import curriculum_config, curriculum_row, sampler_name
+from hacl.curricula.base import curriculum_config, sampler_name
 from hacl.curricula.hacl import HACLConfig
 from hacl.envs.terrains import TERRAINS
 from hacl.errors import HaclError
 from hacl.evaluation.evaluate import EvalConfig
-from hacl.experiments.sweep import Trial
-from hacl.training.config import CurriculumConfig, TrainConfig, apply_preset, run_label, within_motors
+from hacl.experiments.trial import Trial, TrialSpec
+from hacl.training.config import TrainConfig, apply_preset, within_motors
 
 
 @dataclass(frozen=True)
@@ -156,43 +156,6 @@ PAPER_TABLE3 = {
 """Paper Table III (n = 5); its CoT for CNN and MLP is given only as 60x and 100x the RNN's."""
 
 
-@dataclass(frozen=True)
-class TrialSpec:
-    """What distinguishes one run of an experiment from another."""
-
-    curriculum: CurriculumConfig = field(default_factory=HACLConfig)
-    robot: str = "go1"
-    bins: tuple[int, int, int] | None = None
-    """Cells per axis; None: the preset's."""
-    terrains: tuple[str, ...] = ("flat",)
-    seed: int = 0
-    evaluate_terrains: tuple[str, ...] = ("flat",)
-    within_motors: bool = False
-    """Train within the motors' torque-speed lines, joint friction randomised (the ``cpu-motors`` recipe's change
-    to its scale's preset); False: the paper's torque clip."""
-
-    @property
-    def row(self) -> str:
-        """The table row the trial belongs to: its curriculum's row, and whether it trained within its motors."""
-        return curriculum_row(self.curriculum) + (", within its motors" if self.within_motors else "")
-
-    @property
-    def predictor(self) -> str:
-        """HACL's reward predictor (Table III's row); empty for every other sampler."""
-        return getattr(self.curriculum, "predictor", "")
-
-    @property
-    def name(self) -> str:
-        return run_label(
-            self.robot,
-            self.curriculum,
-            self.seed,
-            terrains=self.terrains,
-            within_motors=self.within_motors,
-            bins=self.bins,
-        )
-
-
 def _seeded(scale: str, row: TrialSpec) -> tuple[TrialSpec, ...]:
     """A row's trials at ``scale``: its seeds, and the scale's extra seeds where the row is one that gets them."""
     info = SCALES[scale]
@@ -223,9 +186,6 @@ class Experiment:
     def specs(self, scale: str) -> tuple[TrialSpec, ...]:
         """Every trial of the experiment at ``scale``, row by row."""
         return tuple(spec for row in self.rows for spec in _seeded(scale, row))
-
-    def spec_of(self, trial_name: str, scale: str) -> TrialSpec:
-        return next(s for s in self.specs(scale) if s.name == trial_name)
 
 
 ExperimentName = Literal["table2", "table3", "fig3", "fig4", "terrain", "motors", "morphology"]
@@ -312,7 +272,7 @@ def trials(
     )  # stable: rows keep their order within a seed
     return [
         Trial(
-            trial_spec.name,
+            trial_spec,
             trial_config(trial_spec, scale, pool, device, backend),
             dataclasses.replace(config.evaluate, terrains=trial_spec.evaluate_terrains),
             threads,

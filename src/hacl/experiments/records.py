@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from hacl.evaluation.report import top_speed
-from hacl.experiments.definitions import TrialSpec
+from hacl.experiments.trial import TrialSpec
 from hacl.plotting import latest, series
 from hacl.training.report import milestones
 

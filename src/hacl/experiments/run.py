@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import tyro
 
-from hacl.envs.config import BACKENDS
+from hacl.envs.config import Backend
 from hacl.errors import HaclError
 from hacl.evaluation.statistics import finite_mean
 from hacl.experiments import definitions
@@ -84,17 +84,11 @@ class ExperimentConfig:
     cpus_per_trial: int = 1
     device: str = "cpu"
     """Where each run's PPO update and student train (e.g. cuda)."""
-    backend: Annotated[Literal["cpu", "warp"], tyro.conf.arg(name="env.backend")] = "cpu"
+    backend: Annotated[Backend, tyro.conf.arg(name="env.backend")] = "cpu"
     """Each run's physics (``--env.backend``, as hacl train names it): cpu (mujoco.batch) or warp (MuJoCo Warp;
     on a GPU if there is one)."""
 
     def __post_init__(self) -> None:
-        if self.scale not in definitions.SCALES:
-            raise HaclError(f"unknown scale '{self.scale}' (known: {', '.join(definitions.SCALES)})")
-        if self.backend not in BACKENDS:
-            raise HaclError(f"unknown physics backend '{self.backend}' (known: {', '.join(BACKENDS)})")
-        if self.engine not in ("local", "ray"):
-            raise HaclError(f"unknown engine '{self.engine}' (known: local, ray)")
         if self.workers < 1 or self.cpus_per_trial < 1:
             raise HaclError("workers and cpus_per_trial must be >= 1")
         if self.max_runs is not None and self.max_runs < 0:
@@ -229,11 +223,10 @@ def pending_markdown(name: str, scale: str, pending: list[Trial], total: int) ->
     key = experiment.group_by
     counts: dict[str, int] = defaultdict(int)
     for trial in pending:
-        trial_spec = experiment.spec_of(trial.name, scale)
         if key == "curriculum":
-            group = trial_spec.row
+            group = trial.spec.row
         elif key == "predictor":
-            group = trial_spec.predictor
+            group = trial.spec.predictor
         else:
             group = trial.name.rsplit("_seed", 1)[0]
         counts[group] += 1
@@ -255,10 +248,9 @@ def _outcome(trial: Trial, outcomes: dict[str, Outcome]) -> dict[str, Any]:
 
 
 def trial_record(name: str, scale: str, trial: Trial, history: list[dict[str, float]]) -> RunRecord:
-    """One run's record, from its trial_spec and ``eval.json``."""
-    trial_spec = definitions.experiment(name).spec_of(trial.name, scale)
+    """One run's record, from its spec and ``eval.json``."""
     bins = int(np.prod(trial.train.grid.bins))
-    return run_record(trial.name, trial_spec, evaluation_of(trial), history, bins, trial_spec.row, trained_at(trial))
+    return run_record(trial.name, trial.spec, evaluation_of(trial), history, bins, trial.spec.row, trained_at(trial))
 
 
 def plot_experiment(name: str, histories: dict[str, list[dict[str, float]]], rows: list[RunRecord], out: Path) -> None:

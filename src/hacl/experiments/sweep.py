@@ -27,12 +27,11 @@ import torch
 import yaml
 
 from hacl import provenance
-from hacl.curricula.base import build_config
 from hacl.errors import HaclError, TrainingInterrupted
-from hacl.evaluation.evaluate import EvalConfig
 from hacl.evaluation.report import evaluate_run
+from hacl.experiments.trial import Trial
 from hacl.plotting import write_csv
-from hacl.serialization import plain, portable
+from hacl.serialization import build_config, plain, portable
 from hacl.training.config import TrainConfig
 from hacl.training.run_folder import checkpoint_path, iteration_name, load_checkpoint
 from hacl.training.runs import Progress, ProgressFn, resume_training, run_training
@@ -40,46 +39,6 @@ from hacl.training.runs import Progress, ProgressFn, resume_training, run_traini
 ATTEMPTS = 2
 PROGRESS_EVERY = 50
 """A training trial prints a line every this many iterations, so that the log of a long sweep says where it is."""
-
-
-@dataclass(frozen=True)
-class Trial:
-    """One run of an experiment: train with ``train``, then evaluate with ``evaluate``."""
-
-    name: str
-    train: TrainConfig
-    evaluate: EvalConfig
-    threads: int = 1
-    """Torch and physics threads of the trial (not part of its identity: results do not depend on it)."""
-    evaluated_at: tuple[int, ...] = ()
-    """Iterations whose checkpoints are evaluated as well, each into ``eval_<iteration>/`` (learning curves)."""
-    archive: Path | None = None
-    """Where the finished run's small outputs are copied (:func:`archive_run`; to be committed), if anywhere."""
-
-    @property
-    def run_dir(self) -> Path:
-        return self.train.run_dir
-
-    def to_plain(self) -> dict[str, Any]:
-        return {
-            "name": self.name,
-            "train": plain(self.train),
-            "evaluate": plain(self.evaluate),
-            "threads": self.threads,
-            "evaluated_at": list(self.evaluated_at),
-            "archive": None if self.archive is None else str(self.archive),
-        }
-
-    @classmethod
-    def from_plain(cls, data: dict[str, Any]) -> Trial:
-        return cls(
-            name=data["name"],
-            train=build_config(TrainConfig, data["train"], f"trial {data['name']}"),
-            evaluate=build_config(EvalConfig, data["evaluate"], f"trial {data['name']}"),
-            threads=int(data["threads"]),
-            evaluated_at=tuple(int(i) for i in data.get("evaluated_at", ())),
-            archive=None if data.get("archive") is None else Path(data["archive"]),
-        )
 
 
 @dataclass(frozen=True)

@@ -8,12 +8,12 @@ the two tracking kernels (mjlab's ``track_linear_velocity`` and ``track_angular_
 steps the segment *could* have run, so that a fall scores low (``update(bins, r_lin, r_ang, commands=...)``,
 as this project's env does). Commands and bins stay tensors on the env's device; the sampler lives on the CPU.
 
-Importing this module registers ``Mjlab-Velocity-Flat-Unitree-Go1-HACL`` (and one task per sampler, e.g.
-``Mjlab-Velocity-Flat-Unitree-Go1-GridAdaptive``): mjlab's Go1 flat velocity task with this command over the
-paper's command limits and without mjlab's own command-range curriculum. hacl's ``mjlab.tasks`` entry point
-imports it whenever mjlab starts, so ``train Mjlab-Velocity-Flat-Unitree-Go1-HACL`` (mjlab's own script) trains
-it, and ``--env.commands.twist.curriculum grid_adaptive`` switches the sampler. The samplers' states are saved in
-the runner's checkpoints (``infos["curricula"]``) and restored with them.
+Importing this module registers ``Mjlab-Velocity-Flat-Unitree-Go1-HACL`` (and one task per command sampler,
+e.g. ``Mjlab-Velocity-Flat-Unitree-Go1-GridAdaptive``, an installed plugin's included): mjlab's Go1 flat velocity
+task with this command over the paper's command limits and without mjlab's own command-range curriculum. hacl's
+``mjlab.tasks`` entry point imports it whenever mjlab starts, so ``train Mjlab-Velocity-Flat-Unitree-Go1-HACL``
+(mjlab's own script) trains it, and ``--env.commands.twist.curriculum grid_adaptive`` switches the sampler.
+The samplers' states are saved in the runner's checkpoints (``infos["curricula"]``) and restored with them.
 
 The mjlab internals this module reaches (mjlab as pinned in requirements-mjlab.txt; ``MJLAB_INTERNALS``, checked
 by ``tests/integrations/test_mjlab.py`` against the installed release): ``UniformVelocityCommand``'s
@@ -28,7 +28,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import torch
@@ -38,7 +38,7 @@ from mjlab.tasks.velocity.config.go1.rl_cfg import unitree_go1_ppo_runner_cfg
 from mjlab.tasks.velocity.mdp import UniformVelocityCommand, UniformVelocityCommandCfg
 from mjlab.tasks.velocity.rl import VelocityOnPolicyRunner
 
-from hacl.curricula import make_curriculum
+from hacl.curricula import CURRICULA, make_curriculum
 from hacl.curricula.base import Curriculum
 from hacl.curricula.grid import GridConfig
 from hacl.curricula.signal import curriculum_signal
@@ -62,8 +62,11 @@ MJLAB_INTERNALS = {
 }
 """What this module reads or overrides of each mjlab class, past its public API."""
 
-SamplerName = Literal["hacl", "grid_adaptive", "ucb", "thompson", "alp_gmm", "self_paced", "fixed_schedule", "uniform"]
-"""The command samplers of the library (rma and terrain_progression are not command samplers)."""
+NOT_COMMAND_SAMPLERS = ("rma", "terrain_progression", "fixed_command")
+"""Registered curricula that are no task's command sampler: a reward ramp and terrain levels are env training
+terms mjlab's task does not have; fixed_command holds one command (evaluation, play)."""
+TASK_NAMES = {"hacl": "HACL", "ucb": "UCB", "alp_gmm": "ALPGMM"}
+"""A sampler's part of its task id where it is not the name in CamelCase (``grid_adaptive``: GridAdaptive)."""
 
 STATS_LOGGED = ("vx_max", "vy_max", "wz_max", "entropy_normalised", "active_bins", "episodes")
 """The sampler's ``stats()`` logged as the command term's metrics (``Episode/...`` in mjlab's log)."""
@@ -73,8 +76,8 @@ STATS_LOGGED = ("vx_max", "vy_max", "wz_max", "entropy_normalised", "active_bins
 class CurriculumVelocityCommandCfg(UniformVelocityCommandCfg):
     """mjlab's velocity command drawn by a ``hacl.curricula`` sampler."""
 
-    curriculum: SamplerName = "hacl"
-    """The sampler (``hacl.curricula.make_curriculum``'s name)."""
+    curriculum: str = "hacl"
+    """The sampler (``hacl.curricula.make_curriculum``'s name: a built-in one or a plugin's)."""
     curriculum_options: dict[str, Any] = field(default_factory=dict)
     """The sampler's options, e.g. ``{"predictor": "lstm"}`` or ``{"weight_rule": "bump"}``."""
     grid: GridConfig = field(default_factory=GridConfig)
@@ -192,7 +195,7 @@ class CurriculumRunner(VelocityOnPolicyRunner):
         return infos
 
 
-def go1_flat_env_cfg(curriculum: SamplerName = "hacl", play: bool = False) -> Any:
+def go1_flat_env_cfg(curriculum: str = "hacl", play: bool = False) -> Any:
     """mjlab's Go1 flat velocity task with the command drawn by ``curriculum`` over the paper's limits."""
     cfg = unitree_go1_flat_env_cfg(play=play)
     twist = cfg.commands["twist"]
@@ -213,17 +216,14 @@ def go1_flat_env_cfg(curriculum: SamplerName = "hacl", play: bool = False) -> An
     return cfg
 
 
-TASKS = {
-    "hacl": "Mjlab-Velocity-Flat-Unitree-Go1-HACL",
-    "grid_adaptive": "Mjlab-Velocity-Flat-Unitree-Go1-GridAdaptive",
-    "ucb": "Mjlab-Velocity-Flat-Unitree-Go1-UCB",
-    "thompson": "Mjlab-Velocity-Flat-Unitree-Go1-Thompson",
-    "alp_gmm": "Mjlab-Velocity-Flat-Unitree-Go1-ALPGMM",
-    "self_paced": "Mjlab-Velocity-Flat-Unitree-Go1-SelfPaced",
-    "fixed_schedule": "Mjlab-Velocity-Flat-Unitree-Go1-FixedSchedule",
-    "uniform": "Mjlab-Velocity-Flat-Unitree-Go1-Uniform",
-}
-"""The registered task of each sampler."""
+def task_id(sampler: str) -> str:
+    """The mjlab task of a sampler: ``Mjlab-Velocity-Flat-Unitree-Go1-GridAdaptive`` for ``grid_adaptive``."""
+    name = TASK_NAMES.get(sampler) or "".join(part.capitalize() for part in sampler.split("_"))
+    return f"Mjlab-Velocity-Flat-Unitree-Go1-{name}"
+
+
+TASKS = {name: task_id(name) for name in CURRICULA if name not in NOT_COMMAND_SAMPLERS}
+"""The registered task of each command sampler, the installed plugins' included."""
 
 
 def register_tasks() -> None:

@@ -170,8 +170,6 @@ class TrainConfig:
             not self.run_name.strip() or Path(self.run_name).name != self.run_name or self.run_name in (".", "..")
         ):
             raise HaclError(f"run_name must be a folder name, not a path: {self.run_name!r}")
-        if self.preset is not None and self.preset not in PRESETS:
-            raise HaclError(f"unknown preset '{self.preset}' (known: {', '.join(PRESETS)})")
         if sampler_name(self.curriculum) not in TRAINING_CURRICULA:
             raise HaclError(f"curriculum '{sampler_name(self.curriculum)}' cannot train a policy")
         if self.iterations < 1 or self.save_interval < 1:
@@ -319,5 +317,6 @@ def default_preset() -> PresetName:
 
 def apply_preset(config: TrainConfig, preset: str) -> TrainConfig:
     """The config with a preset applied and named (before any command-line field, which wins)."""
-    named = dataclasses.replace(config, preset=preset)  # an unknown name is refused here, by the config's check
-    return PRESETS[preset](named)
+    if preset not in PRESETS:
+        raise HaclError(f"unknown preset '{preset}' (known: {', '.join(PRESETS)})")
+    return PRESETS[preset](dataclasses.replace(config, preset=preset))

@@ -21,11 +21,11 @@ from typing import Any
 import torch
 import yaml
 
-from hacl.curricula.base import build_config, curriculum_from_config
+from hacl.curricula.base import curriculum_from_config
 from hacl.envs.config import MODEL_DAMPING
 from hacl.errors import HaclError
 from hacl.provenance import COMMITS_FILE, commit, versions
-from hacl.serialization import plain
+from hacl.serialization import build_config, plain
 from hacl.training.config import TrainConfig
 
 CHECKPOINT_FORMAT = "hacl-checkpoint-3"
