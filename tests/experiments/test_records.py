@@ -147,9 +147,9 @@ def test_the_default_switches_only_when_the_authors_reading_is_ahead_with_the_in
     assert text.endswith("The rule is not met, so the default stays.")  # success is level: no interval apart
     ahead = [_hacl_run("hacl (authors' code)", s, 7.1, x) for s, x in enumerate((1.0, 0.9, 1.0))]
     behind = [_hacl_run("hacl", s, 6.1, x) for s, x in enumerate((0.2, 0.3, 0.25))]
-    assert "\n".join(switch_rule_markdown(behind + ahead, EXPERIMENTS["table2"])).endswith(
-        "is ahead on both and becomes the default."
-    )
+    met = "\n".join(switch_rule_markdown(behind + ahead, EXPERIMENTS["table2"]))
+    assert met.endswith("is ahead on both and becomes the default.")
+    assert "success at 7 m/s: `hacl (authors' code)` 0.82 to 1.00 (n=3)" in met  # t reaches past 1: clipped
     assert switch_rule_markdown(default, EXPERIMENTS["table2"]) == []
     one_seed = "\n".join(switch_rule_markdown(default + ahead[:1], EXPERIMENTS["table2"]))
     assert "`hacl (authors' code)` 7.10 (n=1), the default" in one_seed and one_seed.endswith("needs two seeds.")

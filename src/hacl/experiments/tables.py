@@ -26,12 +26,26 @@ from hacl.experiments import definitions
 from hacl.experiments.records import BOX_AT, RunRecord
 from hacl.training.config import TrainConfig
 
-AT_SEVEN: tuple[tuple[str, str, Bounds], ...] = (
-    ("vx at 7 m/s", "vx_achieved", UNBOUNDED),
-    ("success at 7 m/s", "success", (-1.0, 1.0)),
+
+@dataclass(frozen=True)
+class Measure:
+    """One of the measures the comparisons at 7 m/s weigh."""
+
+    name: str
+    """How the table names it."""
+    field: str
+    """The tracking field of a run's record."""
+    bounds: Bounds
+    """The measure's range, which an interval of a row's mean is clipped to."""
+    difference_bounds: Bounds
+    """The range of a difference of two rows' means, which the difference's interval is clipped to."""
+
+
+AT_SEVEN = (
+    Measure("vx at 7 m/s", "vx_achieved", NON_NEGATIVE, UNBOUNDED),
+    Measure("success at 7 m/s", "success", (0.0, 1.0), (-1.0, 1.0)),
 )
-"""What the comparisons at 7 m/s weigh: (how the table names it, the tracking field, the range of a difference of
-two rows' means, which the difference's interval is clipped to)."""
+"""What the comparisons at 7 m/s weigh."""
 
 
 def grouped(records: list[RunRecord], key: str) -> dict[Any, list[RunRecord]]:
@@ -277,9 +291,9 @@ def verdict(low: float, high: float, counts: tuple[int, int]) -> Verdict:
 def _sentences(verdicts: list[Verdict]) -> str:
     """One sentence per measure at 7 m/s; measures with one verdict share a sentence ("vx and success ...")."""
     if len(set(verdicts)) == 1:
-        measures = " and ".join(what.removesuffix(" at 7 m/s") for what, _, _ in AT_SEVEN)
+        measures = " and ".join(m.name.removesuffix(" at 7 m/s") for m in AT_SEVEN)
         return verdicts[0].sentence(f"{measures} at 7 m/s")
-    return "; ".join(v.sentence(what) for v, (what, _, _) in zip(verdicts, AT_SEVEN, strict=True))
+    return "; ".join(v.sentence(m.name) for v, m in zip(verdicts, AT_SEVEN, strict=True))
 
 
 def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list[str]:
@@ -302,10 +316,10 @@ def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list
         if group == reference:
             continue
         cells, verdicts = [], []
-        for _, field, bounds in AT_SEVEN:
-            ours, theirs = _at_seven(base, field), _at_seven(members, field)
+        for measure in AT_SEVEN:
+            ours, theirs = _at_seven(base, measure.field), _at_seven(members, measure.field)
             difference, low, high = welch(ours, theirs)
-            low, high = max(low, bounds[0]), min(high, bounds[1])
+            low, high = max(low, measure.difference_bounds[0]), min(high, measure.difference_bounds[1])
             interval = f" [{low:+.2f}, {high:+.2f}]" if math.isfinite(low) else ""
             cells.append(f"{difference:+.2f}{interval}" if math.isfinite(difference) else "–")
             counts = (sum(map(math.isfinite, ours)), sum(map(math.isfinite, theirs)))
@@ -314,18 +328,20 @@ def comparison_markdown(rows: list[RunRecord], key: str, reference: str) -> list
     return lines
 
 
-def intervals_apart(default: list[float], challenger: list[float]) -> bool | None:
-    """Whether the challenger's 95 % interval over seeds lies wholly above the default's; None with fewer than
-    two finite values on a side (no interval to compare)."""
-    ours, theirs = clipped_interval(default), clipped_interval(challenger)
+def intervals_apart(default: list[float], challenger: list[float], bounds: Bounds = UNBOUNDED) -> bool | None:
+    """Whether the challenger's 95 % interval over seeds (clipped to the measure's range ``bounds``, which decides
+    nothing: a clipped end is one the other interval cannot pass) lies wholly above the default's; None with fewer
+    than two finite values on a side (no interval to compare)."""
+    ours, theirs = clipped_interval(default, bounds), clipped_interval(challenger, bounds)
     if not (math.isfinite(ours[2]) and math.isfinite(theirs[1])):
         return None
     return theirs[1] > ours[2]
 
 
-def _interval(values: list[float]) -> str:
-    """``low to high (n = k)``: the 95 % interval over seeds; the mean alone with one value, – with none."""
-    mean, low, high = clipped_interval(values)
+def _interval(values: list[float], bounds: Bounds) -> str:
+    """``low to high (n = k)``: the 95 % interval over seeds inside ``bounds``; the mean alone with one value, –
+    with none."""
+    mean, low, high = clipped_interval(values, bounds)
     n = sum(map(math.isfinite, values))
     if n < 2:
         return format_ci(mean, math.nan, 2, n)
@@ -350,12 +366,15 @@ def switch_rule_markdown(rows: list[RunRecord], experiment: definitions.Experime
         "",
     ]
     decisions = []
-    for what, field, _ in AT_SEVEN:
-        ours, theirs = _at_seven(default, field), _at_seven(challenger, field)
-        apart = intervals_apart(ours, theirs)
+    for measure in AT_SEVEN:
+        ours, theirs = _at_seven(default, measure.field), _at_seven(challenger, measure.field)
+        apart = intervals_apart(ours, theirs, measure.bounds)
         decisions.append(apart)
         judged = {None: "no interval yet (a row has fewer than two seeds)", True: "apart", False: "not apart"}[apart]
-        lines.append(f"- {what}: `{challenger_name}` {_interval(theirs)}, the default {_interval(ours)}: {judged}.")
+        intervals = (
+            f"`{challenger_name}` {_interval(theirs, measure.bounds)}, the default {_interval(ours, measure.bounds)}"
+        )
+        lines.append(f"- {measure.name}: {intervals}: {judged}.")
     if None in decisions:
         outcome = "Not decided yet: each row needs two seeds."
     elif all(decisions):
