@@ -312,6 +312,21 @@ def test_randomised_joint_friction_reaches_the_physics_and_the_teachers_observat
     assert LocomotionEnv(QUIET).observations["extrinsics"].shape == (2, 13)  # off: the layout as before
 
 
+def test_randomised_joint_armature_comes_after_the_friction_and_leaves_its_draws_alone():
+    friction_only = RandomizationConfig(joint_friction=(0.5, 1.5))
+    both = dataclasses.replace(friction_only, joint_armature=(1.0, 1.05))
+    drawn = [sample_parameters(config, 4, np.random.default_rng(0)) for config in (friction_only, both)]
+    assert np.array_equal(drawn[1][:, :-1], drawn[0])  # one draw's other parameters as without it
+    env = LocomotionEnv(dataclasses.replace(QUIET, num_envs=4, randomization=both))
+    assert env.layout.extrinsics[-2:] == ("joint_friction", "joint_armature")
+    factor = env.parameters[:, -1]
+    armature = env.physics.expand("dof_armature")[:, env.leg_dofs]
+    assert np.allclose(armature, 0.01 * factor[:, None]) and np.all((factor >= 1.0) & (factor <= 1.05))
+    assert np.allclose(env.observations["extrinsics"][:, -1], factor) and len(np.unique(factor)) == 4
+    with pytest.raises(HaclError, match=r"joint_armature needs 0 <= low <= high"):
+        RandomizationConfig(joint_armature=(1.05, 1.0))
+
+
 def test_a_reward_term_that_gives_nan_stops_the_env_in_one_line_naming_it(monkeypatch):
     """A term of one's own (here the torque penalty edited to return NaN for one env) cannot poison PPO."""
 

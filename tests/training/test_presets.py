@@ -92,5 +92,6 @@ def test_cpu_motors_is_the_cpu_recipe_within_the_motors_torque_speed_lines():
     motors, cpu = apply_preset(TrainConfig(), "cpu-motors"), apply_preset(TrainConfig(), "cpu")
     assert motors.env.motor.envelope == "dc" and cpu.env.motor.envelope == "clip"
     assert motors.env.randomization.joint_friction == (0.9, 1.1) and cpu.env.randomization.joint_friction is None
+    assert motors.env.randomization.joint_armature == (1.0, 1.05) and cpu.env.randomization.joint_armature is None
     same_env = dataclasses.replace(motors.env, motor=cpu.env.motor, randomization=cpu.env.randomization)
     assert dataclasses.replace(motors, env=same_env, preset="cpu") == cpu  # nothing else differs

@@ -9,7 +9,7 @@ import numpy as np
 
 from hacl.envs.config import EnvConfig
 from hacl.envs.model import leg_dofs
-from hacl.envs.randomization import COLUMN, COM_OFFSET, sample_parameters
+from hacl.envs.randomization import COLUMN, COM_OFFSET, JOINT_PARAMETERS, parameter_names, sample_parameters
 from hacl.envs.terrain_layout import TerrainLayout
 from hacl.robots import LEGS
 from hacl.robots.facts import RobotSpec
@@ -41,9 +41,13 @@ class RandomizationEvents:
         self.geom_friction = physics.expand("geom_friction")
         self.geom_solref = physics.expand("geom_solref")
         self.body_mass = physics.expand("body_mass")
-        self.joint_friction = (  # per env only where it is randomised: otherwise the model's, shared
-            physics.expand("dof_frictionloss") if config.randomization.joint_friction is not None else None
-        )
+        names = parameter_names(config.randomization)
+        self.joint_fields = {  # per env only where randomised: otherwise the model's, shared
+            names.index(name): (physics.expand(field), getattr(model, field)[self.leg_dofs].copy())
+            for name, field in JOINT_PARAMETERS.items()
+            if name in names
+        }
+        """Each randomised joint parameter's column: its per-env model field and the model's leg values."""
         self.body_ipos = physics.expand("body_ipos")
         self.gainprm = physics.expand("actuator_gainprm")
         self.biasprm = physics.expand("actuator_biasprm")
@@ -77,8 +81,8 @@ class RandomizationEvents:
         self.gainprm[ids, :, 0] = kp[:, None]
         self.biasprm[ids, :, 1] = -kp[:, None]
         self.biasprm[ids, :, 2] = -kd[:, None]
-        if self.joint_friction is not None:
-            self.joint_friction[np.ix_(ids, self.leg_dofs)] = self.model.dof_frictionloss[self.leg_dofs] * p[:, -1:]
+        for column, (field, nominal) in self.joint_fields.items():
+            field[np.ix_(ids, self.leg_dofs)] = nominal * p[:, column : column + 1]
         self.physics.set_const(ids)
 
     @property

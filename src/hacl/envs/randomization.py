@@ -13,6 +13,7 @@ reaches the physics, and the same values form the privileged observation of the 
 | Kp, Kd factors   | ``actuator_gainprm`` / ``biasprm``             | 0.9 .. 1.1 each                      |
 | action latency   | control steps the targets are held back        | 0 .. 1                               |
 | joint friction   | leg joints' ``dof_frictionloss`` scale          | off; the motor recipe 0.9 .. 1.1     |
+| joint armature   | leg joints' ``dof_armature`` scale              | off; the motor recipe 1.0 .. 1.05    |
 
 MuJoCo has no restitution coefficient: a soft contact's bounce comes from its damping ratio, so
 restitution ``e`` is mapped to the ratio ``1 - e`` (floored at 0.1). Observation noise and pushes are
@@ -46,8 +47,10 @@ PRIVILEGED_PARAMETERS = (
 )
 COLUMN = {name: i for i, name in enumerate(PRIVILEGED_PARAMETERS)}
 """Column of each parameter in the (n, len(PRIVILEGED_PARAMETERS)) parameter array."""
-JOINT_FRICTION = "joint_friction"
-"""The parameter an env has only where ``RandomizationConfig.joint_friction`` is set: the last column."""
+JOINT_PARAMETERS = {"joint_friction": "dof_frictionloss", "joint_armature": "dof_armature"}
+"""The leg joints' parameters an env has only where their ``RandomizationConfig`` range is set, each a factor on
+the model field it names: columns after :data:`PRIVILEGED_PARAMETERS`, in this order, and drawn last in this order,
+so that a draw's other parameters stay those it gives without them."""
 COM_OFFSET = slice(COLUMN["com_x"], COLUMN["com_z"] + 1)
 """The three COM-offset columns (x, y, z)."""
 
@@ -83,7 +86,11 @@ class RandomizationConfig:
     joint_friction: tuple[float, float] | None = None
     """Factor on every leg joint's dry friction (the model's 0.2 N m), drawn per episode and observed by the
     teacher; None: the model's, unobserved (the paper's setup as run here, and every committed table). The motor
-    recipe draws it from (0.9, 1.1), mujoco_playground's Go1 range."""
+    recipe draws it from (0.9, 1.1), mujoco_playground's Go1 range (``locomotion/go1/randomize.py``)."""
+    joint_armature: tuple[float, float] | None = None
+    """Factor on every leg joint's armature (the rotor's inertia reflected through the gearbox: 0.01 kg m^2 for the
+    Go1 and the Go2), drawn per episode and observed by the teacher; None: the model's, unobserved. The motor recipe
+    draws it from (1.0, 1.05), mujoco_playground's Go1 range (the same file)."""
 
     def __post_init__(self) -> None:
         for name in ("friction", "restitution", "added_mass", "motor_strength", "kp_factor", "kd_factor"):
@@ -94,28 +101,31 @@ class RandomizationConfig:
             raise HaclError("randomization: friction, motor_strength and kp_factor must stay positive")
         if not (self.restitution[0] >= 0 and self.restitution[1] <= 1):
             raise HaclError("randomization.restitution must lie in [0, 1]")
-        if self.joint_friction is not None and not 0 <= self.joint_friction[0] <= self.joint_friction[1]:
-            raise HaclError(f"randomization.joint_friction needs 0 <= low <= high, got {self.joint_friction}")
+        for name in JOINT_PARAMETERS:
+            span = getattr(self, name)
+            if span is not None and not 0 <= span[0] <= span[1]:
+                raise HaclError(f"randomization.{name} needs 0 <= low <= high, got {span}")
         if not 0 <= self.min_latency_steps <= self.max_latency_steps or self.com_offset < 0:
             raise HaclError("randomization: need 0 <= min_latency_steps <= max_latency_steps and com_offset >= 0")
 
 
 def parameter_names(config: RandomizationConfig) -> tuple[str, ...]:
-    """The columns of this config's parameter array: :data:`PRIVILEGED_PARAMETERS`, and the joint friction where
-    it is randomised."""
-    return (*PRIVILEGED_PARAMETERS, JOINT_FRICTION) if config.joint_friction is not None else PRIVILEGED_PARAMETERS
+    """The columns of this config's parameter array: :data:`PRIVILEGED_PARAMETERS`, then each of
+    :data:`JOINT_PARAMETERS` that is randomised."""
+    return (*PRIVILEGED_PARAMETERS, *(name for name in JOINT_PARAMETERS if getattr(config, name) is not None))
 
 
 def sample_parameters(
     config: RandomizationConfig, n: int, rng: np.random.Generator, robot_mass: float = GO1_MASS
 ) -> np.ndarray:
     """(n, len(parameter_names(config))) parameter values, in that column order; added mass in kg."""
-    out = np.zeros((n, len(parameter_names(config))))
+    names = parameter_names(config)
+    out = np.zeros((n, len(names)))
     factors = ("motor_strength", "kp_factor", "kd_factor")
     if not config.enabled:
         out[:, COLUMN["friction"]] = 1.0
         out[:, [COLUMN[name] for name in factors]] = 1.0
-        out[:, len(PRIVILEGED_PARAMETERS) :] = 1.0  # the joint friction's factor, where there is one
+        out[:, len(PRIVILEGED_PARAMETERS) :] = 1.0  # the joint parameters' factors, where there are any
         return out
     for name in ("friction", "restitution", "added_mass"):
         out[:, COLUMN[name]] = rng.uniform(*getattr(config, name), n)
@@ -125,6 +135,6 @@ def sample_parameters(
     for name in factors:
         out[:, COLUMN[name]] = rng.uniform(*getattr(config, name), n)
     out[:, COLUMN["latency"]] = rng.integers(config.min_latency_steps, config.max_latency_steps + 1, n)
-    if config.joint_friction is not None:  # drawn last: the other parameters' draws stay those without it
-        out[:, -1] = rng.uniform(*config.joint_friction, n)
+    for column, name in enumerate(names[len(PRIVILEGED_PARAMETERS) :], start=len(PRIVILEGED_PARAMETERS)):
+        out[:, column] = rng.uniform(*getattr(config, name), n)
     return out

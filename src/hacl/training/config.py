@@ -287,9 +287,9 @@ def _cpu_size(config: TrainConfig) -> TrainConfig:
 
 def within_motors(config: TrainConfig) -> TrainConfig:
     """The motors as a robot has them: each joint's DC torque-speed line in place of the torque clip, and its dry
-    friction drawn per episode (x 0.9-1.1, mujoco_playground's Go1 range) and observed by the teacher
-    (docs/environment.md)."""
-    randomization = dataclasses.replace(config.env.randomization, joint_friction=(0.9, 1.1))
+    friction (x 0.9-1.1) and armature (x 1.0-1.05) drawn per episode (mujoco_playground's Go1 ranges) and observed
+    by the teacher (docs/environment.md)."""
+    randomization = dataclasses.replace(config.env.randomization, joint_friction=(0.9, 1.1), joint_armature=(1.0, 1.05))
     env = dataclasses.replace(config.env, motor=MotorConfig(envelope="dc"), randomization=randomization)
     return dataclasses.replace(config, env=env)
 
