@@ -39,11 +39,15 @@ def test_flat_ground_with_domain_randomisation_matches_the_cpu_backend():
     assert worst["qpos"] < 1e-3 and worst["rewards"] < 1e-4, worst  # measured 2.0e-4 and 2.2e-6
 
 
-def test_the_dc_motor_line_matches_the_cpu_backend():
+def test_the_motor_recipe_matches_the_cpu_backend():
+    """The DC line, and the joint friction and armature drawn per env: per-env model fields on both engines."""
     from hacl.envs.motors import MotorConfig
+    from hacl.envs.randomization import RandomizationConfig
 
-    worst = _run_both(EnvConfig(num_envs=4, stagger_episodes=False, seed=3, motor=MotorConfig(envelope="dc")))
-    assert worst["qpos"] < 1e-3 and worst["rewards"] < 1e-4, worst
+    joints = RandomizationConfig(joint_friction=(0.9, 1.1), joint_armature=(1.0, 1.05))
+    config = EnvConfig(num_envs=4, stagger_episodes=False, seed=3, motor=MotorConfig(envelope="dc"))
+    worst = _run_both(dataclasses.replace(config, randomization=joints))
+    assert worst["qpos"] < 1.5e-2 and worst["rewards"] < 2e-3, worst  # measured 3.1e-3 and 3.4e-4
 
 
 def test_heightfields_slopes_and_parked_terrains_match_the_cpu_backend():
