@@ -30,8 +30,8 @@ class TrialSpec:
     seed: int = 0
     evaluate_terrains: tuple[str, ...] = ("flat",)
     within_motors: bool = False
-    """Train within the motors' torque-speed lines, joint friction randomised (the ``cpu-motors`` recipe's change
-    to its scale's preset); False: the paper's torque clip."""
+    """Train within the motors' torque-speed lines, joint friction and armature randomised (the ``cpu-motors``
+    recipe's change to its scale's preset); False: the paper's torque clip."""
 
     @property
     def row(self) -> str:
