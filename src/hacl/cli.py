@@ -124,7 +124,7 @@ def experiment(
     name: Annotated[ExperimentName, tyro.conf.Positional],
     config: Annotated[ExperimentConfig, tyro.conf.arg(name="")] = DEFAULT_EXPERIMENT,
 ) -> None:
-    """Run a paper experiment (table2, table3, fig3, fig4, terrain, morphology) at a scale; reuses finished runs."""
+    """Run one of the paper's experiments, or the motor study, at a scale; reuses finished runs."""
     from hacl.experiments.run import run_experiment
 
     out = run_experiment(name, config)
