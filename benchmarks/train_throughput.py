@@ -15,6 +15,7 @@ env-steps/s / raw control steps/s is the share of MuJoCo's own speed that traini
     python benchmarks/train_throughput.py --quick    # 64 envs, a smoke run
     python benchmarks/train_throughput.py --precisions fp32   # skip bf16 (slow where the CPU emulates it)
     python benchmarks/train_throughput.py --presets cpu --precisions fp32 --paths rsl-rl fast fast+compile
+    python benchmarks/train_throughput.py --presets cpu cpu-motors --precisions fp32 --iterations 3   # the DC line
     python benchmarks/train_throughput.py --backend warp --device cuda --envs 1024 4096 8192   # on a GPU
 """
 
@@ -28,7 +29,7 @@ import time
 import torch
 
 from env_throughput import raw_steps_per_second
-from hacl.training.config import TrainConfig, apply_preset
+from hacl.training.config import PRESETS, TrainConfig, apply_preset
 from hacl.training.trainer import Trainer
 
 
@@ -95,7 +96,7 @@ def main() -> None:
         default=("fp32", "bf16"),
         help="update precisions to time (bf16 takes ~10x longer on a CPU that emulates it)",
     )
-    parser.add_argument("--presets", nargs="+", choices=("paper", "cpu", "gpu"), default=("paper", "cpu"))
+    parser.add_argument("--presets", nargs="+", choices=tuple(PRESETS), default=("paper", "cpu"))
     parser.add_argument(
         "--paths", nargs="+", choices=("rsl-rl", "fast", "fast+compile"), default=("fast",), help="update paths"
     )
