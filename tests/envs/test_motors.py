@@ -3,12 +3,13 @@
 import subprocess
 import sys
 
+import mujoco
 import numpy as np
 import pytest
 
 from hacl.envs.config import EnvConfig
 from hacl.envs.locomotion import LocomotionEnv
-from hacl.envs.motors import ClippedMotors, DcMotors, MotorConfig, MotorEnvelope
+from hacl.envs.motors import DC_KD, DC_KP, MotorConfig, MotorEnvelope
 from hacl.envs.randomization import RandomizationConfig
 from hacl.errors import HaclError
 from hacl.robots import get_robot
@@ -36,9 +37,11 @@ def test_the_dc_line_runs_from_the_stall_torque_at_rest_to_zero_at_the_no_load_s
     assert high[0, :3] == pytest.approx([23.7, 23.7, 30.0])  # capped at the peak; 60 (1 - 7.5 / 15)
 
 
-def test_the_default_is_the_torque_clip_and_dc_is_an_option():
-    assert isinstance(LocomotionEnv(EnvConfig(num_envs=2)).motors, ClippedMotors)
-    assert isinstance(_env("dc", 2).motors, DcMotors)
+def test_the_default_is_the_torque_clip_and_dc_is_mujocos_dc_motor():
+    clip, dc = LocomotionEnv(EnvConfig(num_envs=2)).model, _env("dc", 2).model
+    assert set(clip.actuator_gaintype) == {mujoco.mjtGain.mjGAIN_FIXED.value}
+    assert set(dc.actuator_gaintype) == {mujoco.mjtGain.mjGAIN_DCMOTOR.value} and dc.nu == 12 and dc.na == 0
+    assert np.array_equal(dc.actuator_forcerange, clip.actuator_forcerange)  # the peak torque caps both
 
 
 def _hung_and_driven_hard(envelope: str) -> np.ndarray:
@@ -56,7 +59,7 @@ def _hung_and_driven_hard(envelope: str) -> np.ndarray:
         env._act(actions)
         for _ in range(env.config.decimation):
             env.qpos[:, 2], env.qpos[:, 3:7], env.qvel[:, :6] = 1.0, (1.0, 0.0, 0.0, 0.0), 0.0
-            env.motors.step(1)
+            env.physics.step(1)
             worst = np.maximum(worst, np.abs(env.qvel[:, qvel_of]).max(axis=0) / no_load)
     return worst.reshape(4, 3).max(axis=0)
 
@@ -71,27 +74,35 @@ def test_a_joint_driven_hard_stays_within_fifteen_percent_of_its_no_load_speed()
 @pytest.mark.integration
 def test_the_torque_applied_never_leaves_the_line_at_the_joints_speed():
     env = _env("dc")
+    envelope = MotorEnvelope.of(GO1, env.config.motor)
     joints = env.model.actuator_trnid[:, 0]
     qvel_of = env.model.jnt_dofadr[joints]
     force = env.physics.bind("actuator_force")
     rng = np.random.default_rng(1)
-    past = 0.0
+    past, on_line = 0.0, 0
     for t in range(100):
         env._act(rng.choice([-10.0, 10.0], size=(env.num_envs, 12)) if t % 3 == 0 else env.actions)
         for _ in range(env.config.decimation):
-            low, high = env.motors.envelope.bounds(env.qvel[:, qvel_of].copy())
-            env.motors.step(1)
+            low, high = envelope.bounds(env.qvel[:, qvel_of].copy())
+            env.physics.step(1)
             past = max(past, float(np.max(force - high)), float(np.max(low - force)))
+            on_line += int(np.sum(np.isclose(force, high) | np.isclose(force, low)))
     assert past < 1e-6  # MuJoCo's actuator force is the line at the step's starting speed, or inside it
+    assert on_line > 1000  # and the targets drove the motors onto it
 
 
-def test_the_pd_gains_the_env_randomised_are_kept_between_steps():
-    env = _env("dc", 4)
-    before = env.motors.gainprm.copy(), env.motors.biasprm.copy()
-    env._act(np.full((4, 12), 10.0))  # targets far away: every actuator on its line for some of the steps
-    for _ in range(10):
-        env.motors.step(env.config.decimation)
-    assert np.array_equal(env.motors.gainprm, before[0]) and np.array_equal(env.motors.biasprm, before[1])
+def test_below_the_line_a_dc_motor_is_the_pd_the_env_randomised():
+    env = _env("dc", 8)
+    gainprm = env.physics.expand("actuator_gainprm")
+    kp, kd = gainprm[:, :, DC_KP].copy(), gainprm[:, :, DC_KD].copy()
+    assert np.unique(kp[:, 0]).size == 8  # each env its own draw
+    joints = env.model.actuator_trnid[:, 0]
+    q_of, w_of = env.model.jnt_qposadr[joints], env.model.jnt_dofadr[joints]
+    env._act(np.full((8, 12), 0.05))  # a small step: the PD torque stays far inside the line
+    q, w = env.qpos[:, q_of].copy(), env.qvel[:, w_of].copy()
+    env.physics.step(1)
+    pd = kp * (env.ctrl - q) - kd * w
+    assert np.allclose(env.physics.bind("actuator_force"), pd, atol=1e-9)
 
 
 @pytest.mark.parametrize(

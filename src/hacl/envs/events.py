@@ -9,6 +9,7 @@ import numpy as np
 
 from hacl.envs.config import EnvConfig
 from hacl.envs.model import leg_dofs
+from hacl.envs.motors import set_pd_gains
 from hacl.envs.randomization import COLUMN, COM_OFFSET, JOINT_PARAMETERS, parameter_names, sample_parameters
 from hacl.envs.terrain_layout import TerrainLayout
 from hacl.robots import LEGS
@@ -51,6 +52,7 @@ class RandomizationEvents:
         self.body_ipos = physics.expand("body_ipos")
         self.gainprm = physics.expand("actuator_gainprm")
         self.biasprm = physics.expand("actuator_biasprm")
+        self.envelope = config.motor.envelope
 
     def draw(self, num: int) -> np.ndarray:
         """Parameters for ``num`` envs from the env's generator."""
@@ -78,9 +80,7 @@ class RandomizationEvents:
         strength = p[:, COLUMN["motor_strength"]]
         kp = self.robot.kp * strength * p[:, COLUMN["kp_factor"]]
         kd = self.robot.kd * strength * p[:, COLUMN["kd_factor"]]
-        self.gainprm[ids, :, 0] = kp[:, None]
-        self.biasprm[ids, :, 1] = -kp[:, None]
-        self.biasprm[ids, :, 2] = -kd[:, None]
+        set_pd_gains(self.envelope, self.gainprm, self.biasprm, ids, kp, kd)
         for column, (field, nominal) in self.joint_fields.items():
             field[np.ix_(ids, self.leg_dofs)] = nominal * p[:, column : column + 1]
         self.physics.set_const(ids)

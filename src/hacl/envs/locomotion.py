@@ -35,7 +35,6 @@ from hacl.envs.episodes import episode_log
 from hacl.envs.events import RandomizationEvents
 from hacl.envs.heading import yaw_angle
 from hacl.envs.model import build_model
-from hacl.envs.motors import make_motors
 from hacl.envs.physics import make_physics
 from hacl.envs.terrain_layout import TerrainLayout
 from hacl.errors import HaclError
@@ -107,7 +106,6 @@ class LocomotionEnv:
         self.rng = np.random.default_rng(config.seed)
 
         self.physics = make_physics(config.backend, self.model, n, config.solver.nthread, config.warp_device)
-        self.motors = make_motors(config.motor, self.physics, self.model, self.robot)
         self.qpos = self.physics.bind("qpos")
         self.qvel = self.physics.bind("qvel")
         self.ctrl = self.physics.bind("ctrl")
@@ -260,7 +258,7 @@ class LocomotionEnv:
         cfg = self.config
         expected_time = self.sim_time + (cfg.decimation - 0.5) * cfg.sim_dt  # float32 on warp
         failed = ~self._finite_state()
-        failed |= self.motors.step(cfg.decimation)
+        failed |= self.physics.step(cfg.decimation)
         self.step_count += 1
         self.episode_step += 1
         # MuJoCo resets a simulation whose state went bad (its clock restarts): that is a blow-up too.

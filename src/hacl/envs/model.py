@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 
 from hacl.envs.config import MODEL_DAMPING, EnvConfig, with_robot_defaults
+from hacl.envs.motors import as_dc_motors
 from hacl.envs.terrains import add_terrains
 from hacl.errors import HaclError
 from hacl.robots import RobotSpec, get_robot
@@ -36,6 +37,8 @@ def build_model(config: EnvConfig) -> tuple[mujoco.MjModel, RobotSpec, dict[str,
         for joint in model_spec.joints:
             if joint.type == mujoco.mjtJoint.mjJNT_HINGE:
                 joint.damping = [config.joint_damping, *joint.damping[1:]]  # [linear, higher-order terms]
+    if config.motor.envelope == "dc":
+        as_dc_motors(model_spec, robot, config.motor)
     if not solver.joint_frictionloss:
         model_spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
     return _compile(model_spec, robot), robot, terrains

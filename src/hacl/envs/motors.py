@@ -7,11 +7,13 @@
   ``tau >= -stall (1 + w / w0)``, both capped at the peak torque; past the no-load speed the line turns negative
   and the motor brakes, as a DC motor's back-EMF does, which also bounds the joint's speed.
 
-The line is applied inside MuJoCo's step, not only clipped at its start: a Go1 calf accelerates by ~10 rad/s in
-one 5 ms step at peak torque, so a range set from the speed at the step's start lets a joint driven hard overrun
-its no-load speed by half again. Where the PD torque at the step's start lies beyond the line, that actuator is
-made, for that step, the line itself (``tau = +-stall - (stall / w0) w``: an affine bias whose velocity term
-MuJoCo's implicit integrator treats implicitly), and its PD parameters are put back after the step.
+The line is MuJoCo's own DC motor actuator (``dcmotor``), with its position controller: each physics step the
+PD torque ``kp (target - q) - kd w`` becomes the voltage that gives it, ``V = (R / K) tau + K w``, clipped to the
+supply's ``Vmax``; the motor gives ``(K / R) (V - K w)``, within the peak torque. Below the line that is the PD
+torque; at ``+-Vmax`` it is the line itself, with ``stall = K Vmax / R`` and ``w0 = Vmax / K``. It acts at every
+physics step's own speed (a Go1 calf gains ~10 rad/s in one 5 ms step at peak torque, so a range set once per
+control step would let it overrun its no-load speed by half again), its velocity terms go to MuJoCo's implicit
+integrator, and it runs inside one engine call on both backends (MuJoCo Warp has the same actuator).
 
 The stall torque and the no-load speed come from the robot's published facts: each joint's peak torque and its
 velocity limit, unless the config overrides them per joint kind. No stall torque above the peak is published
@@ -96,52 +98,39 @@ class MotorEnvelope:
         return low, high
 
 
-class ClippedMotors:
-    """The default motors: the actuators' static force range (the peak torque), ``nstep`` physics steps at once."""
-
-    def __init__(self, physics) -> None:
-        self.physics = physics
-
-    def step(self, nstep: int) -> np.ndarray:
-        return self.physics.step(nstep)
+MOTOR_CONSTANT = 1.0
+"""The DC motors' torque constant K (N m / A). Only ``stall`` and ``w0`` are published, and the line depends on K
+only through them: K = 1 makes ``Vmax`` the no-load speed and ``R`` the no-load speed over the stall torque."""
+DC_KP, DC_KD = 4, 6
+"""Columns of a MuJoCo ``dcmotor`` actuator's ``gainprm`` that hold its position controller's kp and kd."""
 
 
-class DcMotors:
-    """DC motors: each physics step, every actuator whose PD torque lies beyond its motor's line at its joint's
-    speed is that line for the step (gain 0, bias ``+-stall``, velocity bias ``-stall / w0``), in each env; the
-    PD parameters the env set (its randomised gains) are put back after the step."""
-
-    def __init__(self, physics, model: mujoco.MjModel, envelope: MotorEnvelope) -> None:
-        self.physics = physics
-        self.envelope = envelope
-        self.gainprm = physics.expand("actuator_gainprm")
-        self.biasprm = physics.expand("actuator_biasprm")
-        self.qpos, self.qvel, self.ctrl = physics.bind("qpos"), physics.bind("qvel"), physics.bind("ctrl")
-        joints = model.actuator_trnid[:, 0]
-        self.qpos_of, self.qvel_of = model.jnt_qposadr[joints], model.jnt_dofadr[joints]
-        """Each actuator's joint's position and velocity addresses (actuator i drives joint i)."""
-
-    def step(self, nstep: int) -> np.ndarray:
-        failed = np.zeros(self.physics.num_envs, dtype=bool)
-        kp, kv = self.gainprm[..., 0].copy(), -self.biasprm[..., 2].copy()  # the PD the env set
-        slope = self.envelope.slope
-        for _ in range(nstep):
-            q, w = self.qpos[:, self.qpos_of], self.qvel[:, self.qvel_of]
-            pd = kp * (self.ctrl - q) - kv * w
-            low, high = self.envelope.bounds(w)
-            side = np.where(pd > high, 1.0, np.where(pd < low, -1.0, 0.0))
-            on_line = side != 0
-            self.gainprm[..., 0] = np.where(on_line, 0.0, kp)
-            self.biasprm[..., 0] = side * self.envelope.stall
-            self.biasprm[..., 1] = np.where(on_line, 0.0, -kp)
-            self.biasprm[..., 2] = np.where(on_line, -slope, -kv)
-            failed |= self.physics.step(1)
-        self.gainprm[..., 0], self.biasprm[..., 0], self.biasprm[..., 1], self.biasprm[..., 2] = kp, 0.0, -kp, -kv
-        return failed
+def as_dc_motors(model_spec: mujoco.MjSpec, robot: RobotSpec, config: MotorConfig) -> None:
+    """Make each joint's actuator (one per joint, in joint order) MuJoCo's DC motor on its line, with the robot's
+    PD gains as its position controller and its peak torque as its force range."""
+    envelope = MotorEnvelope.of(robot, config)
+    for actuator, peak, stall, no_load in zip(
+        model_spec.actuators, envelope.peak, envelope.stall, envelope.no_load, strict=True
+    ):
+        voltage = MOTOR_CONSTANT * no_load
+        actuator.set_to_dcmotor(
+            motorconst=[MOTOR_CONSTANT, 0.0],
+            resistance=MOTOR_CONSTANT * voltage / stall,
+            controller=[robot.kp, 0.0, robot.kd, 0.0, 0.0, voltage],  # kp, ki, kd, slew, integral cap, Vmax
+            saturation=[peak, 0.0, 0.0],
+            ctrlspec=mujoco.mjtCtrlInput.mjINPUT_POS,
+        )
 
 
-def make_motors(config: MotorConfig, physics, model: mujoco.MjModel, robot: RobotSpec) -> ClippedMotors | DcMotors:
-    """The motor model the config names, driving ``physics``."""
-    if config.envelope == "dc":
-        return DcMotors(physics, model, MotorEnvelope.of(robot, config))
-    return ClippedMotors(physics)
+def set_pd_gains(
+    envelope: Envelope, gainprm: np.ndarray, biasprm: np.ndarray, ids: np.ndarray, kp: np.ndarray, kd: np.ndarray
+) -> None:
+    """Write the envs ``ids``' PD gains (n,) where their actuators hold them: a position servo's gain and bias
+    (the clip), a DC motor's controller (dc)."""
+    if envelope == "dc":
+        gainprm[ids, :, DC_KP] = kp[:, None]
+        gainprm[ids, :, DC_KD] = kd[:, None]
+        return
+    gainprm[ids, :, 0] = kp[:, None]
+    biasprm[ids, :, 1] = -kp[:, None]
+    biasprm[ids, :, 2] = -kd[:, None]

@@ -140,7 +140,7 @@ class WarpPhysics:
             mjw.step(self.model, self.data)
 
     def step(self, nstep: int) -> np.ndarray:
-        self._upload(model_fields=True)  # a per-env model field may change between steps (the dc motors' range)
+        self._upload(model_fields=True)  # a per-env model field may change between steps (the damping warm-up's)
         self.advance(nstep)
         self._download()
         return np.zeros(self.num_envs, dtype=bool)  # Warp refuses nothing: the env's own checks find blow-ups
