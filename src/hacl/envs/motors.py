@@ -84,11 +84,6 @@ class MotorEnvelope:
             no_load = _per_joint(config.no_load_speed)
         return cls(peak=peak, stall=stall, no_load=no_load)
 
-    @property
-    def slope(self) -> np.ndarray:
-        """The line's torque lost per rad/s of speed (N m s / rad): ``stall / w0``."""
-        return self.stall / self.no_load
-
     def bounds(self, joint_vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The torque range (low, high) each joint's motor can give at its speed ``joint_vel`` (..., 12):
         ``high = stall (1 - w / w0)``, ``low = -stall (1 + w / w0)``, each within +-peak."""
