@@ -65,6 +65,10 @@ def test_every_experiment_runs_at_smoke_scale_and_writes_a_well_formed_table(nam
         commands = {c[0] for c in definitions.SCALES["smoke"].evaluate.commands if c[2] == 0}
         rows_ = list(itertools.takewhile(lambda line: line.startswith("|"), table[tracking + 4 :]))
         assert rows_[0].count("|") == len(commands) + 2 and len(rows_) == groups + 2
+    if name == "motors":  # every run's joints against the envelope, measured by its own evaluation
+        joints = table.index("## The joints against their motors' published envelope")
+        rows_ = list(itertools.takewhile(lambda line: line.startswith("|"), table[joints + 4 :]))
+        assert len(rows_) == groups + 2 and all("| – |" not in line for line in rows_[2:])
 
 
 def test_a_killed_experiment_reruns_only_the_missing_runs(tmp_path):

@@ -16,6 +16,7 @@ from hacl.experiments.tables import (
     commits_markdown,
     comparison_markdown,
     intervals_apart,
+    joints_markdown,
     switch_rule_markdown,
     verdict,
     welch,
@@ -75,6 +76,34 @@ def test_a_record_names_hacls_predictor_and_no_predictor_for_other_samplers():
     grid = TrialSpec(curriculum=curriculum_config("grid_adaptive"))
     assert run_record("a", lstm, evaluation, history, 2000, "hacl").predictor == "lstm"
     assert run_record("b", grid, evaluation, history, 2000, "grid_adaptive").predictor == ""
+
+
+def _joints(line, speed, kind="calf"):
+    """An ``effort`` row of eval.json: one joint kind past the torque-speed line and the velocity limit."""
+    return {
+        f"{prefix}/{k}": (value if k == kind else 0.0)
+        for prefix, value in (("torque_past_envelope", line), ("speed_over_limit", speed))
+        for k in ("hip", "thigh", "calf")
+    }
+
+
+def test_the_top_speed_within_the_motors_is_the_fastest_command_no_joint_kind_leaves_the_envelope_at():
+    flat = [_row(vx, 0.0, vx - 0.1, 1.0) for vx in (3.0, 4.0, 5.0)] + [_row(0.0, 1.0, 0.0, 1.0)]
+    shares = [_joints(0.0, 0.0), _joints(0.01, 0.0, "thigh"), _joints(0.20, 0.07), _joints(0.5, 0.5)]
+    evaluation = {"iteration": 9, "results": {"flat": {"nominal": flat}}, "effort": shares}
+    history = [{"iteration": 1.0, "curriculum/vx_max": 1.0}]
+    record = run_record("a", TrialSpec(), evaluation, history, 4000, "hacl")
+    assert record.top_speed == 4.9 and record.top_speed_within_motors == 3.9  # at 5 m/s the calves leave it
+    assert (record.joints_at(5.0).past_torque_line, record.joints_at(5.0).over_speed_limit) == (0.20, 0.07)
+    assert record.joints_at(4.0).within_motors and not record.joints_at(5.0).within_motors
+    assert record.csv_row()["over_speed_limit_5"] == 0.07 and "joints" not in record.csv_row()
+    # An evaluation from before the torque-speed line was measured: the top speed within it is not known.
+    old = [{k: v for k, v in row.items() if k.startswith("speed")} for row in shares]
+    before = run_record("b", TrialSpec(), evaluation | {"effort": old}, history, 4000, "hacl")
+    assert math.isnan(before.top_speed_within_motors) and before.joints_at(5.0).over_speed_limit == 0.07
+    table = "\n".join(joints_markdown([record, before], "curriculum"))
+    assert "| curriculum | top speed within the envelope | 4 m/s | 5 m/s |" in table  # from 4 m/s on
+    assert "| hacl | 3.90 / – | 1 % / 0 % | 20 % / 7 % |" in table  # 4 m/s: the measured seed's line share alone
 
 
 def test_welch_comparison_says_ahead_behind_or_not_resolved():

@@ -182,6 +182,8 @@ class Experiment:
     """The paper's numbers per row (vx at 7 m/s, S, its label)."""
     per_terrain: bool = False
     """Whether the table reads each run per evaluation terrain (the terrain study)."""
+    per_joint: bool = False
+    """Whether the table reads each run's joints against its motors' published envelope (the motor study)."""
 
     def specs(self, scale: str) -> tuple[TrialSpec, ...]:
         """Every trial of the experiment at ``scale``, row by row."""
@@ -233,6 +235,7 @@ EXPERIMENTS: dict[ExperimentName, Experiment] = {
             for within in (True, False)
             for c in (HACLConfig(weight_rule="bump"), curriculum_config("grid_adaptive"))
         ),
+        per_joint=True,
     ),
     "morphology": Experiment(
         "Morphology: the same pipeline on Go1, Go2 and Mini Cheetah",

@@ -13,9 +13,11 @@ from typing import Any
 
 import numpy as np
 
+from hacl.evaluation import effort
 from hacl.evaluation.report import top_speed
 from hacl.experiments.trial import TrialSpec
 from hacl.plotting import latest, series
+from hacl.robots.facts import JOINTS_PER_LEG
 from hacl.training.report import milestones
 
 NAN = math.nan
@@ -30,6 +32,23 @@ class CommandTracking:
     vx_command: float
     vx_achieved: float
     success: float
+
+
+@dataclass(frozen=True)
+class CommandEffort:
+    """The student's joints at one forward command (wz = 0), over the steady steps: the largest share over the
+    joint kinds (hip, thigh, calf) past the motors' published torque-speed line and past their velocity limit (NaN
+    where the run's evaluation predates the measure: ``hacl eval`` it again)."""
+
+    vx_command: float
+    past_torque_line: float
+    over_speed_limit: float
+
+    @property
+    def within_motors(self) -> bool:
+        """Whether no joint kind leaves its motors' published envelope in more than :data:`effort.WITHIN` of
+        the steady steps (False where not measured)."""
+        return self.past_torque_line <= effort.WITHIN and self.over_speed_limit <= effort.WITHIN
 
 
 @dataclass(frozen=True)
@@ -73,12 +92,20 @@ class RunRecord:
     train_minutes: float
     tracking: tuple[CommandTracking, ...]
     terrains: tuple[TerrainTopSpeed, ...]
+    joints: tuple[CommandEffort, ...] = ()
+    top_speed_within_motors: float = NAN
+    """The fastest forward command with success >= 0.5 at which the student stays within its motors' published
+    envelope (:attr:`CommandEffort.within_motors`); NaN where the evaluation did not measure the envelope."""
     trained_at: str = ""
     """The commit(s) the run trained at (comma-separated where its resumes differ)."""
 
     def tracking_at(self, vx: float) -> CommandTracking:
         """The forward command ``vx`` (NaNs if the run's evaluation did not command it)."""
         return next((t for t in self.tracking if t.vx_command == vx), CommandTracking(vx, NAN, NAN))
+
+    def joints_at(self, vx: float) -> CommandEffort:
+        """The joints at the forward command ``vx`` (NaNs if the run's evaluation did not command it)."""
+        return next((j for j in self.joints if j.vx_command == vx), CommandEffort(vx, NAN, NAN))
 
     def box_at(self, iteration: int) -> float:
         """The command box's vx_max at ``iteration`` (NaN if the run did not log it)."""
@@ -89,12 +116,15 @@ class RunRecord:
 
     def csv_row(self) -> dict[str, Any]:
         """The record as one flat ``results.csv`` row (an output format; nothing reads it back)."""
-        nested = ("tracking", "terrains", "box_vx_max")
+        nested = ("tracking", "terrains", "box_vx_max", "joints")
         row = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in nested}
         row |= {f"box_vx_max_at_{it}": vx for it, vx in self.box_vx_max}
         for t in self.tracking:
             row[f"tracking_vx_{t.vx_command:g}"] = t.vx_achieved
             row[f"tracking_success_{t.vx_command:g}"] = t.success
+        for j in self.joints:
+            row[f"past_torque_line_{j.vx_command:g}"] = j.past_torque_line
+            row[f"over_speed_limit_{j.vx_command:g}"] = j.over_speed_limit
         for t in self.terrains:
             row |= {
                 f"top_speed_{t.terrain}": t.top_speed,
@@ -106,6 +136,30 @@ class RunRecord:
 
 def _at(rows: list[dict[str, float]], vx: float = 0.0, wz: float = 0.0) -> dict[str, float]:
     return next((r for r in rows if r["vx_command"] == vx and r["wz_command"] == wz), {})
+
+
+def _worst(effort_row: dict[str, float], prefix: str) -> float:
+    """The largest share over the joint kinds of one effort quantity (NaN if the evaluation lacks it)."""
+    return max((effort_row.get(f"{prefix}/{kind}", NAN) for kind in JOINTS_PER_LEG), default=NAN)
+
+
+def _joints(flat: list[dict[str, float]], effort_rows: list[dict[str, float]]) -> tuple[CommandEffort, ...]:
+    """Per forward command, the joints' shares past the envelope (``eval.json``'s ``effort`` has a row per
+    command, in the order of its ``results``)."""
+    return tuple(
+        CommandEffort(r["vx_command"], _worst(e, "torque_past_envelope"), _worst(e, "speed_over_limit"))
+        for r, e in zip(flat, effort_rows, strict=True)
+        if r["wz_command"] == 0
+    )
+
+
+def _top_speed_within(flat: list[dict[str, float]], joints: tuple[CommandEffort, ...]) -> float:
+    """:attr:`RunRecord.top_speed_within_motors`: NaN unless every forward command's envelope was measured."""
+    if not joints or not all(math.isfinite(j.past_torque_line + j.over_speed_limit) for j in joints):
+        return NAN
+    within = {j.vx_command for j in joints if j.within_motors}
+    rows = [r for r in flat if r["wz_command"] == 0 and r["vx_command"] in within]
+    return top_speed(rows).get("vx_achieved", NAN)
 
 
 def run_record(
@@ -124,6 +178,7 @@ def run_record(
     vx_top = max(r["vx_command"] for r in flat)
     wz_top = max(r["wz_command"] for r in flat)
     at_top = _at(flat, vx=vx_top)
+    joints = _joints(flat, evaluation.get("effort", [])) if evaluation.get("effort") else ()
     terrains = []
     for terrain, conditions in evaluation["results"].items():
         top = top_speed(conditions["nominal"])
@@ -160,5 +215,7 @@ def run_record(
             CommandTracking(r["vx_command"], r["vx_achieved"], r["success"]) for r in flat if r["wz_command"] == 0
         ),
         terrains=tuple(terrains),
+        joints=joints,
+        top_speed_within_motors=_top_speed_within(flat, joints),
         trained_at=trained_at,
     )

@@ -12,6 +12,7 @@ from typing import Any, Literal
 
 from scipy import stats
 
+from hacl.evaluation import effort
 from hacl.evaluation.statistics import (
     NON_NEGATIVE,
     SEEDS_FOR_AN_INTERVAL,
@@ -103,6 +104,8 @@ def table_markdown(
         lines += switch_rule_markdown(rows, experiment)
     if experiment.per_terrain:
         lines += _terrain_table(rows)
+    if experiment.per_joint:
+        lines += joints_markdown(rows, experiment.group_by)
     lines += commits_markdown(rows, experiment.group_by)
     if failed:
         lines += ["", "## Failed runs (after one retry)", ""] + [f"- `{o.name}`: {o.error}" for o in failed]
@@ -232,6 +235,40 @@ def tracking_markdown(rows: list[RunRecord], key: str) -> list[str]:
             rate = finite_mean([t.success for t in at])
             cells.append(f"{over_seeds([t.vx_achieved for t in at])}, {100 * rate:.0f} %")
         lines.append(f"| {group} | " + " | ".join(cells) + " |")
+    return lines
+
+
+ENVELOPE_FROM = 4.0
+"""The forward commands from which the joints' table reads each run (slower ones stay within the envelope)."""
+
+
+def joints_markdown(rows: list[RunRecord], key: str) -> list[str]:
+    """Per group, the top speed within the motors' published envelope, and at each fast forward command the
+    shares of steady steps past the torque-speed line and past the velocity limit (where speed is lost to the
+    motors)."""
+    commands = sorted({j.vx_command for r in rows for j in r.joints if j.vx_command >= ENVELOPE_FROM})
+    lines = [
+        "",
+        "## The joints against their motors' published envelope",
+        "",
+        "Top speed within the envelope: the fastest forward command with success >= 0.5 at which no joint kind "
+        f"(hip, thigh, calf) passes its motors' torque-speed line or velocity limit in more than {effort.WITHIN:.0%} "
+        "of steady steps (per seed below "
+        f"{SEEDS_FOR_AN_INTERVAL} seeds, else the mean [95 % interval]; – where the run's evaluation did not "
+        "measure the envelope). At each command: the share of steady steps past the torque-speed line / past the "
+        "velocity limit, the largest over the joint kinds, mean over the seeds that measured it.",
+        "",
+        f"| {key} | top speed within the envelope | " + " | ".join(f"{c:g} m/s" for c in commands) + " |",
+        "|" + " --- |" * (len(commands) + 2),
+    ]
+    for group, members in grouped(rows, key).items():
+        cells = []
+        for c in commands:
+            at = [r.joints_at(c) for r in members]
+            line, speed = finite_mean([j.past_torque_line for j in at]), finite_mean([j.over_speed_limit for j in at])
+            cells.append(" / ".join("–" if not math.isfinite(v) else f"{100 * v:.0f} %" for v in (line, speed)))
+        top = over_seeds([r.top_speed_within_motors for r in members], 2, NON_NEGATIVE)
+        lines.append(f"| {group} | {top} | " + " | ".join(cells) + " |")
     return lines
 
 
