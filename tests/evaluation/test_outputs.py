@@ -75,6 +75,30 @@ def test_eval_can_run_a_policy_behind_another_heading_hold(runs, tmp_path):
         EvalConfig(heading_gain=-1.0)
 
 
+def test_eval_can_run_a_policy_trained_with_the_clip_within_its_motors_lines(runs, tmp_path, monkeypatch):
+    from hacl.evaluation import report
+
+    evaluated = []
+
+    def recording(policy, env_config, *args, **kwargs):
+        evaluated.append(env_config.motor.envelope)
+        return evaluate_policy(policy, env_config, *args, **kwargs)
+
+    evaluate_policy = report.evaluate_policy
+    monkeypatch.setattr(report, "evaluate_policy", recording)
+    result = evaluate_run(runs[0], dataclasses.replace(TINY_EVAL, motor_envelope="dc"), tmp_path)
+    assert evaluated == ["dc"] and result["motors"] == {"evaluated": "dc", "trained": "clip"}
+    assert (
+        "motors: the DC motors' torque-speed lines (trained with the torque clipped at its peak)"
+        in (tmp_path / "eval.md").read_text()
+    )
+    evaluate_run(runs[0], TINY_EVAL, tmp_path / "as_trained")
+    assert (
+        evaluated[-1] == "clip"
+        and "motors: the torque clipped at its peak." in (tmp_path / "as_trained" / "eval.md").read_text()
+    )
+
+
 def test_export_round_trip_matches_the_torch_policy(runs, tmp_path):
     import onnxruntime
 

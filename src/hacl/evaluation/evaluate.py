@@ -25,6 +25,7 @@ from hacl.curricula import make_curriculum
 from hacl.envs.config import EnvConfig
 from hacl.envs.heading import yaw_angle
 from hacl.envs.locomotion import LocomotionEnv
+from hacl.envs.motors import Envelope, MotorConfig
 from hacl.envs.terrains import TERRAINS, terrain_height
 from hacl.errors import HaclError
 from hacl.evaluation import effort, metrics
@@ -87,6 +88,9 @@ class EvalConfig:
     """Checkpoint file under RUN/checkpoints/."""
     heading_gain: float | None = None
     """The evaluation env's heading hold (hacl.envs.heading): None as the run trained; 0 evaluates without it."""
+    motor_envelope: Envelope | None = None
+    """The motors to evaluate under (hacl.envs.motors): None as the run trained; dc runs a policy trained with the
+    torque clip within its motors' torque-speed lines, to see the speed it keeps there."""
 
     def __post_init__(self) -> None:
         if self.episodes < 1 or not self.seeds or not (self.vx or self.wz):
@@ -99,6 +103,12 @@ class EvalConfig:
             raise HaclError(f"unknown terrain(s) {sorted(unknown)} (known: {', '.join(TERRAINS)}, all)")
         if self.heading_gain is not None and not self.heading_gain >= 0:
             raise HaclError(f"heading_gain must be >= 0, got {self.heading_gain}")
+
+    def env_motor(self, env_config: EnvConfig) -> MotorConfig:
+        """The motor model the evaluation env runs: the run's, with ``motor_envelope`` in place of its own."""
+        if self.motor_envelope is None:
+            return env_config.motor
+        return dataclasses.replace(env_config.motor, envelope=self.motor_envelope)
 
     def env_heading_gain(self, env_config: EnvConfig) -> float:
         """The heading hold gain the evaluation env runs: the run's, unless ``heading_gain`` overrides it."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -56,7 +57,7 @@ def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> 
     def act(observations: dict[str, np.ndarray]) -> np.ndarray:
         return policies.act(observations, config.policy)
 
-    env_config = policies.config.env
+    env_config = dataclasses.replace(policies.config.env, motor=config.env_motor(policies.config.env))
     results: dict[str, dict[str, list[dict[str, float]]]] = {}
     traces = {}
     conditions = ["nominal", *(TRANSFER_CONDITIONS if config.transfer else ())]
@@ -78,6 +79,7 @@ def evaluate_run(run_dir: Path, config: EvalConfig, out: Path | None = None) -> 
         "curriculum": curriculum_label(policies.config.curriculum),
         "seed": policies.config.seed,
         "heading_gain": config.env_heading_gain(env_config),
+        "motors": {"evaluated": env_config.motor.envelope, "trained": policies.config.env.motor.envelope},
         "eval_config": plain(config),
         "stability_weights": metrics.weights_table(),
         "notes": [COT_NOTE, S_NOTE],
@@ -143,6 +145,20 @@ def command_table(rows: list[dict[str, float]], aggregated: bool = False) -> lis
     return lines
 
 
+MOTOR_MODELS = {"clip": "the torque clipped at its peak", "dc": "the DC motors' torque-speed lines"}
+
+
+def _motors(result: dict[str, Any]) -> str:
+    """Which motor model the evaluation ran, and the one the run trained with where they differ."""
+    motors = result.get("motors")
+    if motors is None:  # an evaluation from before it was recorded: the run's own
+        return ""
+    text = f"; motors: {MOTOR_MODELS[motors['evaluated']]}"
+    if motors["evaluated"] != motors["trained"]:
+        text += f" (trained with {MOTOR_MODELS[motors['trained']]})"
+    return text
+
+
 def markdown(result: dict[str, Any]) -> str:
     config = result["eval_config"]
     results = result["results"]
@@ -155,7 +171,7 @@ def markdown(result: dict[str, Any]) -> str:
         f"and seed, seeds {config['seeds']}, {config['duration_s']} s each, "
         f"steady part from {config['steady_from_s']} s; "
         f"the run's domain randomisation, no pushes, heading hold gain {result.get('heading_gain', 0.0):g} "
-        "(0: none). Mean ± 95 % CI over episodes.",
+        f"(0: none){_motors(result)}. Mean ± 95 % CI over episodes.",
         "",
         f"## Command sweep ({terrains[0]})",
         "",
