@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -228,14 +229,28 @@ def tracking_markdown(rows: list[RunRecord], key: str) -> list[str]:
         f"| {key} | " + " | ".join(f"{c:g} m/s" for c in commands) + " |",
         "|" + " --- |" * (len(commands) + 1),
     ]
+    return lines + _command_rows(rows, key, commands, _tracking_cell)
+
+
+def _command_rows(
+    rows: list[RunRecord],
+    key: str,
+    commands: list[float],
+    cell: Callable[[list[RunRecord], float], str],
+    first: Callable[[list[RunRecord]], str] | None = None,
+) -> list[str]:
+    """A markdown row per group: its name, ``first``'s cell if given, then ``cell``'s at each command."""
+    lines = []
     for group, members in grouped(rows, key).items():
-        cells = []
-        for c in commands:
-            at = [r.tracking_at(c) for r in members]
-            rate = finite_mean([t.success for t in at])
-            cells.append(f"{over_seeds([t.vx_achieved for t in at])}, {100 * rate:.0f} %")
-        lines.append(f"| {group} | " + " | ".join(cells) + " |")
+        lead = [first(members)] if first else []
+        lines.append("| " + " | ".join([str(group), *lead, *(cell(members, c) for c in commands)]) + " |")
     return lines
+
+
+def _tracking_cell(members: list[RunRecord], vx: float) -> str:
+    """Achieved vx over the seeds, then the mean success."""
+    at = [r.tracking_at(vx) for r in members]
+    return f"{over_seeds([t.vx_achieved for t in at])}, {100 * finite_mean([t.success for t in at]):.0f} %"
 
 
 ENVELOPE_FROM = 4.0
@@ -261,15 +276,18 @@ def joints_markdown(rows: list[RunRecord], key: str) -> list[str]:
         f"| {key} | top speed within the envelope | " + " | ".join(f"{c:g} m/s" for c in commands) + " |",
         "|" + " --- |" * (len(commands) + 2),
     ]
-    for group, members in grouped(rows, key).items():
-        cells = []
-        for c in commands:
-            at = [r.joints_at(c) for r in members]
-            line, speed = finite_mean([j.past_torque_line for j in at]), finite_mean([j.over_speed_limit for j in at])
-            cells.append(" / ".join("–" if not math.isfinite(v) else f"{100 * v:.0f} %" for v in (line, speed)))
-        top = over_seeds([r.top_speed_within_motors for r in members], 2, NON_NEGATIVE)
-        lines.append(f"| {group} | {top} | " + " | ".join(cells) + " |")
-    return lines
+    return lines + _command_rows(rows, key, commands, _joints_cell, first=_top_speed_within)
+
+
+def _top_speed_within(members: list[RunRecord]) -> str:
+    return over_seeds([r.top_speed_within_motors for r in members], 2, NON_NEGATIVE)
+
+
+def _joints_cell(members: list[RunRecord], vx: float) -> str:
+    """The shares past the torque-speed line / past the velocity limit, mean over the seeds that measured them."""
+    at = [r.joints_at(vx) for r in members]
+    shares = (finite_mean([j.past_torque_line for j in at]), finite_mean([j.over_speed_limit for j in at]))
+    return " / ".join("–" if not math.isfinite(v) else f"{100 * v:.0f} %" for v in shares)
 
 
 def _at_seven(members: list[RunRecord], field: str) -> list[float]:
