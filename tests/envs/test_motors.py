@@ -79,16 +79,19 @@ def test_the_torque_applied_never_leaves_the_line_at_the_joints_speed():
     qvel_of = env.model.jnt_dofadr[joints]
     force = env.physics.bind("actuator_force")
     rng = np.random.default_rng(1)
-    past, on_line = 0.0, 0
+    past, on_line, set_at = 0.0, 0, 0.0
     for t in range(100):
         env._act(rng.choice([-10.0, 10.0], size=(env.num_envs, 12)) if t % 3 == 0 else env.actions)
         for _ in range(env.config.decimation):
-            low, high = envelope.bounds(env.qvel[:, qvel_of].copy())
+            speed = env.qvel[:, qvel_of].copy()
+            low, high = envelope.bounds(speed)
             env.physics.step(1)
             past = max(past, float(np.max(force - high)), float(np.max(low - force)))
+            set_at = max(set_at, float(np.max(np.abs(env.physics.bind("actuator_velocity") - speed))))
             on_line += int(np.sum(np.isclose(force, high) | np.isclose(force, low)))
     assert past < 1e-6  # MuJoCo's actuator force is the line at the step's starting speed, or inside it
     assert on_line > 1000  # and the targets drove the motors onto it
+    assert set_at < 1e-9  # MuJoCo's actuator_velocity after a step is that speed: where hacl eval judges the torque
 
 
 def test_below_the_line_a_dc_motor_is_the_pd_the_env_randomised():

@@ -24,7 +24,7 @@ def test_shares_and_means_count_only_the_steady_steps_of_each_episode():
     joint_vel[:, 0, 2] = 25.0  # FR calf past its 20 rad/s
     steady = np.array([[False, False], [True, False], [True, False], [True, False]])  # env 1 never steady
     rewards = {"tracking_lin_vel": np.array([[9.0, 1], [1, 1], [2, 1], [3, 1]]), "torques": -np.ones((steps, envs))}
-    out = effort.episode_effort(rewards, torques, joint_vel, LIMITS, SPEEDS, steady)
+    out = effort.episode_effort(rewards, torques, joint_vel, joint_vel, LIMITS, SPEEDS, steady)
     assert out["reward/tracking_lin_vel"][0] == pytest.approx(2.0)  # the mean of steps 1-3, not step 0's 9
     assert out["reward/total"][0] == pytest.approx(1.0)
     assert out["torque_at_limit/thigh"][0] == pytest.approx(0.5)  # two of the four thighs
@@ -78,12 +78,23 @@ def test_a_torque_past_the_motors_line_at_its_speed_counts_and_the_line_says_whe
     joint_vel[1, 0, 5] = -22.0  # FL calf past its speed limit, braking at its peak: inside its line
     torques[1, 0, 5] = 30.0
     steady = np.ones((steps, envs), dtype=bool)
-    out = effort.episode_effort({}, torques, joint_vel, LIMITS, SPEEDS, steady)
+    out = effort.episode_effort({}, torques, joint_vel, joint_vel, LIMITS, SPEEDS, steady)
     assert out["torque_past_envelope/calf"][0] == pytest.approx(0.125)  # one calf of four on one step of two
     assert out["torque_past_envelope/hip"][0] == 0.0 and out["torque_at_limit/calf"][0] == pytest.approx(0.125)
     assert out["peak_speed/calf"][0] == 22.0 and out["peak_torque/calf"][0] == 30.0
     rows = effort.effort_rows(out, [np.array([True])])
     assert effort.envelope_line(["vx 7"], rows).startswith("Within the motors' published envelope at every command: no")
     assert "calves past the torque-speed line in 12 % of steady steps at vx 7" in effort.envelope_line(["vx 7"], rows)
-    calm = effort.episode_effort({}, np.zeros_like(torques), np.zeros_like(joint_vel), LIMITS, SPEEDS, steady)
+    still = np.zeros_like(joint_vel)
+    calm = effort.episode_effort({}, np.zeros_like(torques), still, still, LIMITS, SPEEDS, steady)
     assert ": yes (" in effort.envelope_line(["vx 7"], effort.effort_rows(calm, [np.array([True])]))
+
+
+def test_a_torque_is_judged_at_the_speed_it_was_set_at_not_at_the_steps_end():
+    torques, set_at, end = np.zeros((1, 1, 12)), np.zeros((1, 1, 12)), np.zeros((1, 1, 12))
+    torques[0, 0, 2], set_at[0, 0, 2], end[0, 0, 2] = 14.0, 10.0, 15.0  # FR calf on its way up through the step
+    steady = np.ones((1, 1), dtype=bool)
+    out = effort.episode_effort({}, torques, end, set_at, LIMITS, SPEEDS, steady)
+    assert out["torque_past_envelope/calf"][0] == 0.0  # inside 30 (1 - 10 / 20) = 15 N m where it was set
+    late = effort.episode_effort({}, torques, end, end, LIMITS, SPEEDS, steady)
+    assert late["torque_past_envelope/calf"][0] == pytest.approx(0.25)  # the line at 15 rad/s allows only 7.5

@@ -88,6 +88,8 @@ def test_eval_can_run_a_policy_trained_with_the_clip_within_its_motors_lines(run
     monkeypatch.setattr(report, "evaluate_policy", recording)
     result = evaluate_run(runs[0], dataclasses.replace(TINY_EVAL, motor_envelope="dc"), tmp_path)
     assert evaluated == ["dc"] and result["motors"] == {"evaluated": "dc", "trained": "clip"}
+    kinds = ("hip", "thigh", "calf")
+    assert all(row[f"torque_past_envelope/{k}"] == 0 for row in result["effort"] for k in kinds)  # the motors' own
     assert (
         "motors: the DC motors' torque-speed lines (trained with the torque clipped at its peak)"
         in (tmp_path / "eval.md").read_text()

@@ -27,8 +27,8 @@ TOTAL = "total"
 """The row of the reward table with the sum over the terms (the reward PPO sees, before any clipping)."""
 
 ENVELOPE_MARGIN = 0.05
-"""A torque counts as past the envelope beyond this share of the peak torque (the recorded torque is the last
-physics step's, set at that step's starting speed, and the recorded speed its end's)."""
+"""A torque counts as past the envelope beyond this share of the peak torque (judged at the speed it was set at,
+the last physics step's start)."""
 WITHIN = 0.01
 """A policy stays within its motors' published envelope where no joint kind is past it (torque or speed) in more
 than this share of steady steps at any command."""
@@ -49,16 +49,20 @@ def episode_effort(
     reward_terms: dict[str, np.ndarray],
     joint_torques: np.ndarray,
     joint_vel: np.ndarray,
+    torque_speeds: np.ndarray,
     torque_limits: np.ndarray,
     velocity_limits: np.ndarray,
     steady: np.ndarray,
 ) -> dict[str, np.ndarray]:
     """Per episode (one value per env; NaN without a steady step): ``reward/<term>``, ``reward/total``,
-    the per-kind shares (:data:`SHARES`) and peaks (:data:`PEAKS`). Arrays are (steps, envs[, joints])."""
+    the per-kind shares (:data:`SHARES`) and peaks (:data:`PEAKS`). Arrays are (steps, envs[, joints]);
+    ``torque_speeds`` are the speeds the torques were set at (a control step's torque is its last physics step's,
+    set at that step's start: a calf at its peak torque gains ~10 rad/s in one 5 ms step, so judging it at the
+    step's end speed would count a motor on its line as past it)."""
     out = {f"reward/{name}": metrics.masked_mean(value, steady) for name, value in reward_terms.items()}
     out[f"reward/{TOTAL}"] = metrics.masked_mean(sum(reward_terms.values()), steady)
     published = MotorEnvelope(peak=torque_limits, stall=torque_limits, no_load=velocity_limits)
-    low, high = published.bounds(joint_vel)
+    low, high = published.bounds(torque_speeds)
     margin = ENVELOPE_MARGIN * torque_limits
     flags = {
         "torque_at_limit": np.abs(joint_torques) >= SATURATED * torque_limits,

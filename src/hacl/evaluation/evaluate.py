@@ -140,6 +140,9 @@ class Trajectory:
     joint_pos: np.ndarray
     joint_vel: np.ndarray
     joint_torques: np.ndarray
+    torque_speeds: np.ndarray
+    """The joint speeds the recorded torques were set at: the last physics step's start (MuJoCo's
+    ``actuator_velocity``), where ``joint_vel`` is its end."""
     reward_terms: dict[str, np.ndarray]
     """Per reward term, the weighted reward of each step (``scale x value x dt``)."""
     penalties: dict[str, np.ndarray]
@@ -176,7 +179,7 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
     env = LocomotionEnv(env_config, make_curriculum("fixed_command", commands=table))
     n, steps = env.num_envs, round(duration_s / env.dt)
     robot, kind = env.robot, env_config.terrain.kinds[0]
-    names = ("lin_vel", "ang_vel", "vel", "yaw", "power", "q", "qd", "tau", "alive")
+    names = ("lin_vel", "ang_vel", "vel", "yaw", "power", "q", "qd", "tau", "tau_qd", "alive")
     record: dict[str, list[np.ndarray]] = {k: [] for k in names}
     penalties: dict[str, list[np.ndarray]] = {}
     reward_terms: dict[str, list[np.ndarray]] = {}
@@ -214,6 +217,7 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
         record["q"].append(state.joint_pos)
         record["qd"].append(state.joint_vel)
         record["tau"].append(torques)
+        record["tau_qd"].append(env.physics.bind("actuator_velocity").copy())
         record["alive"].append(alive.copy())
     return Trajectory(
         commands=env.commands.copy(),
@@ -225,6 +229,7 @@ def rollout(policy: Policy, env_config: EnvConfig, commands: np.ndarray, duratio
         joint_pos=np.stack(record["q"]),
         joint_vel=np.stack(record["qd"]),
         joint_torques=np.stack(record["tau"]),
+        torque_speeds=np.stack(record["tau_qd"]),
         reward_terms={k: np.stack(v) for k, v in reward_terms.items()},
         penalties={k: np.stack(v) for k, v in penalties.items()},
         alive=np.stack(record["alive"]),
@@ -262,7 +267,13 @@ def episode_metrics(traj: Trajectory, steady_from_s: float) -> dict[str, np.ndar
         "distance_m": distance,
         **failed,
     } | effort.episode_effort(
-        traj.reward_terms, traj.joint_torques, traj.joint_vel, traj.torque_limits, traj.velocity_limits, steady
+        traj.reward_terms,
+        traj.joint_torques,
+        traj.joint_vel,
+        traj.torque_speeds,
+        traj.torque_limits,
+        traj.velocity_limits,
+        steady,
     )
 
 
