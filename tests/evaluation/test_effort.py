@@ -85,6 +85,10 @@ def test_a_torque_past_the_motors_line_at_its_speed_counts_and_the_line_says_whe
     rows = effort.effort_rows(out, [np.array([True])])
     assert effort.envelope_line(["vx 7"], rows).startswith("Within the motors' published envelope at every command: no")
     assert "calves past the torque-speed line in 12 % of steady steps at vx 7" in effort.envelope_line(["vx 7"], rows)
+    fast = {k: 0.0 for k in rows[0]} | {"speed_over_limit/calf": 0.02}
+    assert effort.envelope_line(["vx 7"], [fast]).endswith(
+        ": no (the calves past the velocity limit in 2 % of steady steps at vx 7)."
+    )  # only what leaves the envelope is named
     still = np.zeros_like(joint_vel)
     calm = effort.episode_effort({}, np.zeros_like(torques), still, still, LIMITS, SPEEDS, steady)
     assert ": yes (" in effort.envelope_line(["vx 7"], effort.effort_rows(calm, [np.array([True])]))

@@ -143,11 +143,12 @@ def envelope_line(labels: list[str], rows: list[dict[str, float]]) -> str:
             f"Within the motors' published envelope at every command: yes (at most {100 * torque[0]:.1f} % of steady "
             f"steps past the torque-speed line, {100 * speed[0]:.1f} % past the velocity limit)."
         )
-    return (
-        f"Within the motors' published envelope at every command: no (the {PLURAL[torque[1]]} past the "
-        f"torque-speed line in {100 * torque[0]:.0f} % of steady steps at {torque[2]}; the {PLURAL[speed[1]]} past "
-        f"the velocity limit in {100 * speed[0]:.0f} % at {speed[2]})."
-    )
+    past = [
+        f"the {PLURAL[kind]} past the {what} in {100 * share:.0f} % of steady steps at {label}"
+        for (share, kind, label), what in ((torque, "torque-speed line"), (speed, "velocity limit"))
+        if share > WITHIN
+    ]
+    return f"Within the motors' published envelope at every command: no ({'; '.join(past)})."
 
 
 def _number(value: float) -> str:
