@@ -253,29 +253,34 @@ def trial_record(name: str, scale: str, trial: Trial, history: list[dict[str, fl
     return run_record(trial.name, trial.spec, evaluation_of(trial), history, bins, trial.spec.row, trained_at(trial))
 
 
+BOX_AXES = (("vx_max", "m/s"), ("vy_max", "m/s"), ("wz_max", "rad/s"))
+"""The command box's reach per axis, as Fig. 3 plots it."""
+
+
 def plot_experiment(name: str, histories: dict[str, list[dict[str, float]]], rows: list[RunRecord], out: Path) -> None:
-    """The experiment's figure: range expansion curves (fig3, fig4) or achieved speed per group."""
+    """The experiment's figure: the command box's reach on each axis over iterations (Fig. 3's panels), mean over
+    seeds with the min-max band, per group; then the achieved speed per group."""
     if not rows:
         return
-    fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4))
+    fig, axes = plt.subplots(1, len(BOX_AXES) + 1, figsize=(18, 4))
     key = definitions.experiment(name).group_by or "curriculum"
-    curves: dict[Any, list[np.ndarray]] = defaultdict(list)
-    for row in rows:
-        curves[getattr(row, key)].append(series(histories[row.run], "curriculum/vx_max"))
-    for group, members in curves.items():
-        length = min(len(m) for m in members)
-        stacked = np.stack([m[:length] for m in members])
-        mean = stacked.mean(axis=0)
-        line = left.plot(np.arange(1, length + 1), mean, label=str(group))[0]
-        if len(members) > 1:
-            left.fill_between(
-                np.arange(1, length + 1), stacked.min(0), stacked.max(0), color=line.get_color(), alpha=0.2
-            )
-    left.set_xlabel("iteration")
-    left.set_ylabel("active box vx_max (m/s)")
-    left.set_title("range expansion: mean over seeds, band min-max", fontsize=9)
-    left.grid(alpha=0.3)
-    left.legend(fontsize=7)
+    for panel, (axis, unit) in zip(axes, BOX_AXES, strict=False):
+        curves: dict[Any, list[np.ndarray]] = defaultdict(list)
+        for row in rows:
+            curves[getattr(row, key)].append(series(histories[row.run], f"curriculum/{axis}"))
+        for group, members in curves.items():
+            length = min(len(m) for m in members)
+            stacked = np.stack([m[:length] for m in members])
+            steps = np.arange(1, length + 1)
+            line = panel.plot(steps, stacked.mean(axis=0), label=str(group))[0]
+            if len(members) > 1:
+                panel.fill_between(steps, stacked.min(0), stacked.max(0), color=line.get_color(), alpha=0.2)
+        panel.set_xlabel("iteration")
+        panel.set_ylabel(f"active box {axis} ({unit})")
+        panel.grid(alpha=0.3)
+    axes[0].set_title("range expansion: mean over seeds, band min-max", fontsize=9)
+    axes[0].legend(fontsize=7)
+    right = axes[-1]
     groups = grouped(rows, key)
     labels = [str(g) for g in groups]
     for offset, (metric, label) in enumerate((("vx_at_top", "vx at top command"), ("top_speed", "top speed"))):
