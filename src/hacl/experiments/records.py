@@ -140,7 +140,7 @@ def _at(rows: list[dict[str, float]], vx: float = 0.0, wz: float = 0.0) -> dict[
 
 def _worst(effort_row: dict[str, float], prefix: str) -> float:
     """The largest share over the joint kinds of one effort quantity (NaN if the evaluation lacks it)."""
-    return max((effort_row.get(f"{prefix}/{kind}", NAN) for kind in JOINTS_PER_LEG), default=NAN)
+    return float(np.max([effort_row.get(f"{prefix}/{kind}", NAN) for kind in JOINTS_PER_LEG]))
 
 
 def _joints(flat: list[dict[str, float]], effort_rows: list[dict[str, float]]) -> tuple[CommandEffort, ...]:
@@ -178,7 +178,8 @@ def run_record(
     vx_top = max(r["vx_command"] for r in flat)
     wz_top = max(r["wz_command"] for r in flat)
     at_top = _at(flat, vx=vx_top)
-    joints = _joints(flat, evaluation.get("effort", [])) if evaluation.get("effort") else ()
+    effort_rows = evaluation.get("effort")
+    joints = _joints(flat, effort_rows) if effort_rows else ()
     terrains = []
     for terrain, conditions in evaluation["results"].items():
         top = top_speed(conditions["nominal"])
