@@ -10,17 +10,10 @@ from scipy import stats
 
 from hacl.curricula.base import curriculum_config
 from hacl.evaluation.statistics import NON_NEGATIVE, format_ci, over_seeds
+from hacl.experiments.comparisons import comparison_markdown, intervals_apart, switch_rule_markdown, verdict, welch
 from hacl.experiments.definitions import EXPERIMENTS
 from hacl.experiments.records import run_record
-from hacl.experiments.tables import (
-    commits_markdown,
-    comparison_markdown,
-    intervals_apart,
-    joints_markdown,
-    switch_rule_markdown,
-    verdict,
-    welch,
-)
+from hacl.experiments.tables import commits_markdown, joints_markdown
 from hacl.experiments.trial import TrialSpec
 
 

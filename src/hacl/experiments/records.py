@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections import defaultdict
 from dataclasses import dataclass
 from typing import Any
 
@@ -132,6 +133,14 @@ class RunRecord:
                 f"drift_at_top_speed_{t.terrain}": t.lateral_drift_m,
             }
         return row
+
+
+def grouped(records: list[RunRecord], key: str) -> dict[Any, list[RunRecord]]:
+    """The records by the value of their field ``key`` (a table's rows), in the order first seen."""
+    groups: dict[Any, list[RunRecord]] = defaultdict(list)
+    for record in records:
+        groups[getattr(record, key)].append(record)
+    return dict(groups)
 
 
 def _at(rows: list[dict[str, float]], vx: float = 0.0, wz: float = 0.0) -> dict[str, float]:

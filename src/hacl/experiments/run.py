@@ -28,7 +28,7 @@ from hacl.envs.config import Backend
 from hacl.errors import HaclError
 from hacl.evaluation.statistics import finite_mean
 from hacl.experiments import definitions
-from hacl.experiments.records import RunRecord, run_record
+from hacl.experiments.records import RunRecord, grouped, run_record
 from hacl.experiments.sweep import (
     HISTORY_CSV,
     LocalEngine,
@@ -46,7 +46,7 @@ from hacl.experiments.sweep import (
     say,
     trained_at,
 )
-from hacl.experiments.tables import grouped, headline_markdown, table_markdown
+from hacl.experiments.tables import headline_markdown, table_markdown
 from hacl.plotting import series, write_csv
 from hacl.provenance import commit, distinct_commits
 from hacl.serialization import portable
