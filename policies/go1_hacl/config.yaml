@@ -63,6 +63,8 @@ env:
     - 1.1
     max_latency_steps: 1
     min_latency_steps: 0
+    joint_friction: null
+    joint_armature: null
   noise:
     level: 1.0
     gravity: 0.05
@@ -85,6 +87,10 @@ env:
     tracking_sigma: 0.25
     air_time_target: 0.5
     soft_dof_pos_limit: 0.9
+  motor:
+    envelope: clip
+    stall_torque: null
+    no_load_speed: null
 curriculum:
   name: hacl
   predictor: gru
@@ -178,11 +184,11 @@ damping_warmup_iterations: 400
 iterations: 900
 max_minutes: null
 save_interval: 50
-seed: 1
+seed: 3
 device: cpu
 update_precision: fp32
 preset: cpu
 log_dir: .
 logger: tensorboard
 wandb_project: hacl
-run_name: go1_hacl-gru_seed1
+run_name: go1_hacl-gru_seed3
