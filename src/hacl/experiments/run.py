@@ -264,7 +264,7 @@ def plot_experiment(name: str, histories: dict[str, list[dict[str, float]]], row
         return
     fig, axes = plt.subplots(1, len(BOX_AXES) + 1, figsize=(18, 4))
     key = definitions.experiment(name).group_by or "curriculum"
-    for panel, (axis, unit) in zip(axes, BOX_AXES, strict=False):
+    for panel, (axis, unit) in zip(axes[: len(BOX_AXES)], BOX_AXES, strict=True):
         curves: dict[Any, list[np.ndarray]] = defaultdict(list)
         for row in rows:
             curves[getattr(row, key)].append(series(histories[row.run], f"curriculum/{axis}"))

@@ -214,7 +214,8 @@ def _tracking_cell(members: list[RunRecord], vx: float) -> str:
 
 
 ENVELOPE_FROM = 4.0
-"""The forward commands from which the joints' table reads each run (slower ones stay within the envelope)."""
+"""The forward commands from which the joints' table reads each run (where the measured students begin to leave
+the envelope: docs/environment.md)."""
 
 
 def joints_markdown(rows: list[RunRecord], key: str) -> list[str]:
