@@ -120,6 +120,7 @@ def test_runs_elsewhere_are_archived_and_an_archived_run_is_never_retrained(tmp_
 
 
 def test_a_failing_trial_is_retried_once_and_reported(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the sweep locks the broken trial's relative pool: not in the work tree
     trial = definitions.trials("table2", "smoke", tmp_path)[0]
     relative = dataclasses.replace(trial, train=dataclasses.replace(trial.train, log_dir=Path("relative")))
     (outcome,) = LocalEngine().run([relative])
