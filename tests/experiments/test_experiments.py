@@ -4,6 +4,7 @@ import csv
 import dataclasses
 import itertools
 import json
+import math
 import os
 import shutil
 import signal
@@ -263,6 +264,17 @@ def test_the_motors_experiment_trains_the_two_fastest_rows_within_their_motors_b
         assert trial.train.env.motor.envelope == "dc" and trial.train.env.randomization.joint_friction == (0.9, 1.1)
     assert trials["go1_grid_adaptive_seed0"].train.env.motor.envelope == "clip"  # Table II's own run, shared
     assert trials["go1_hacl-gru-bump_motors_seed1"].spec.row == "hacl (authors' code), within its motors"
+
+
+def test_fig4_has_the_papers_bin_counts_and_the_presets_own_grid_once_as_the_presets_run(tmp_path):
+    hour = definitions.trials("fig4", "hour", tmp_path, runs=tmp_path / "pool")
+    counts = [math.prod(t.train.grid.bins) for t in hour if t.spec.seed == 0]
+    assert counts == [250, 1000, 2000, 4000, 6000]  # the rows in order of their cell count
+    default = {t.name for t in definitions.trials("table2", "hour", tmp_path) if t.spec.row == "hacl"}
+    assert {t.name for t in hour if math.prod(t.train.grid.bins) == 2000} == default  # Table II's runs, not new
+    paper = definitions.trials("fig4", "paper", tmp_path)  # its preset's grid is the paper's 4000: no fifth row
+    assert sorted({math.prod(t.train.grid.bins) for t in paper}) == [250, 1000, 4000, 6000]
+    assert len({t.name for t in paper}) == len(paper)
 
 
 def test_one_sweep_trains_in_a_pool_at_a_time_and_a_killed_sweeps_lock_is_taken_over(tmp_path):

@@ -11,6 +11,7 @@ table2's HACL runs, fig3 reuses both.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -127,7 +128,8 @@ PROGRESSION_TERRAINS = ("flat", "rough", "stones", "slope15", "slope20")
 """terrain_progression's levels, easiest first (its Table II row trains on them, and is evaluated on flat)."""
 PREDICTORS = ("rnn", "lstm", "gru", "cnn", "mlp")
 BIN_COUNTS = {250: (10, 5, 5), 1000: (10, 10, 10), 4000: (20, 10, 20), 6000: (20, 15, 20)}
-"""Fig. 4's bin counts as (vx, vy, wz) cells; the paper gives only the totals (4000 = its 20 x 10 x 20)."""
+"""Fig. 4's bin counts as (vx, vy, wz) cells; the paper gives only the totals (4000 = its 20 x 10 x 20). Each
+spans the scale's preset box."""
 ROBOTS = ("go1", "go2", "mini_cheetah")
 
 PAPER_TABLE2 = {
@@ -184,10 +186,19 @@ class Experiment:
     """Whether the table reads each run per evaluation terrain (the terrain study)."""
     per_joint: bool = False
     """Whether the table reads each run's joints against its motors' published envelope (the motor study)."""
+    preset_grid_row: bool = False
+    """Whether the scale preset's own grid is a row as well, the rows in order of their cell count (Fig. 4: the cpu
+    preset's 20 x 10 x 10 = 2000 cells over its +-2 rad/s have the paper's 4000 cell sizes)."""
 
     def specs(self, scale: str) -> tuple[TrialSpec, ...]:
-        """Every trial of the experiment at ``scale``, row by row."""
-        return tuple(spec for row in self.rows for spec in _seeded(scale, row))
+        """Every trial of the experiment at ``scale``, row by row; a row with the scale preset's own grid is the
+        preset's run (its name without bins, shared with the other tables), once."""
+        preset_bins = apply_preset(TrainConfig(), SCALES[scale].preset).grid.bins
+        rows = self.rows
+        if self.preset_grid_row:
+            rows = tuple(sorted((*rows, TrialSpec(bins=preset_bins)), key=lambda row: math.prod(row.bins or ())))
+        rows = dict.fromkeys(dataclasses.replace(r, bins=None) if r.bins == preset_bins else r for r in rows)
+        return tuple(spec for row in rows for spec in _seeded(scale, row))
 
 
 ExperimentName = Literal["table2", "table3", "fig3", "fig4", "terrain", "motors", "morphology"]
@@ -220,6 +231,7 @@ EXPERIMENTS: dict[ExperimentName, Experiment] = {
         "Fig. 4: HACL with 250 / 1000 / 4000 / 6000 command bins",
         tuple(TrialSpec(bins=bins) for bins in BIN_COUNTS.values()),
         group_by="bins",
+        preset_grid_row=True,
     ),
     "terrain": Experiment(
         "Terrain table: HACL trained on the mixed terrains, evaluated on each",
