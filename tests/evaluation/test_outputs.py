@@ -101,6 +101,32 @@ def test_eval_can_run_a_policy_trained_with_the_clip_within_its_motors_lines(run
     )
 
 
+def test_a_run_trained_within_its_motors_plays_evaluates_and_exports_on_them(runs, tmp_path, monkeypatch):
+    from hacl.evaluation import video
+    from hacl.robots.go1 import GO1
+    from hacl.training.config import within_motors
+    from hacl.training.runs import run_training
+
+    trained = load_policies(runs[0] / "checkpoints" / "last.pt").config
+    motors = dataclasses.replace(within_motors(trained), iterations=1, log_dir=tmp_path, run_name="motors")
+    run = run_training(motors)
+    played = []
+
+    def recording(env_config, *args, **kwargs):
+        played.append(env_config.motor.envelope)
+        return locomotion_env(env_config, *args, **kwargs)
+
+    locomotion_env = video.LocomotionEnv
+    monkeypatch.setattr(video, "LocomotionEnv", recording)
+    play(run, PlayConfig(vx=1.0, duration_s=0.2))
+    assert played == ["dc"]
+    assert evaluate_run(run, TINY_EVAL, tmp_path / "eval")["motors"] == {"evaluated": "dc", "trained": "dc"}
+    export_run(run, tmp_path / "export")
+    motor = json.loads((tmp_path / "export" / "policy.json").read_text())["motor"]
+    assert motor["model"] == "dc" and motor["no_load_speed"] == list(GO1.velocity_limits)
+    assert motor["stall_torque"] == list(GO1.torque_limits)  # no stall torque above the peak is published
+
+
 def test_export_round_trip_matches_the_torch_policy(runs, tmp_path):
     import onnxruntime
 
