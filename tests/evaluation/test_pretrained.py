@@ -15,10 +15,16 @@ from hacl.training.policies import load_policies
 POLICY_FOLDERS = sorted(p for p in (Path(__file__).parents[2] / "policies").iterdir() if p.is_dir())
 
 
-@pytest.mark.parametrize("name", ["go1_hacl", "go1_grid_adaptive"])
+@pytest.mark.parametrize("name", ["go1_hacl", "go1_grid_adaptive", "go1_dc_motors"])
 def test_the_readmes_students_play_from_a_clone_and_run_near_their_command(name):
     result = play(POLICY_FOLDERS[0].parent / name, PlayConfig(vx=2.0, duration_s=4.0))
     assert math.isnan(result["fell_at_s"]) and result["vx_achieved_second_half"] == pytest.approx(2.0, abs=0.4)
+
+
+def test_the_within_motors_student_trained_and_plays_on_its_dc_motors():
+    folder = POLICY_FOLDERS[0].parent / "go1_dc_motors"
+    assert load_policies(folder / "checkpoints" / "last.pt").config.env.motor.envelope == "dc"  # what play runs
+    assert json.loads((folder / "policy.json").read_text())["motor"]["model"] == "dc"  # what a robot-side user reads
 
 
 @pytest.mark.parametrize("folder", POLICY_FOLDERS, ids=lambda folder: folder.name)
