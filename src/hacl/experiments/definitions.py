@@ -228,7 +228,7 @@ EXPERIMENTS: dict[ExperimentName, Experiment] = {
         tuple(TrialSpec(curriculum=curriculum_config(c)) for c in ("hacl", "grid_adaptive")),
     ),
     "fig4": Experiment(
-        "Fig. 4: HACL with 250 / 1000 / 4000 / 6000 command bins",
+        "Fig. 4: HACL with 250 / 1000 / 4000 / 6000 command bins, and the scale preset's own grid",
         tuple(TrialSpec(bins=bins) for bins in BIN_COUNTS.values()),
         group_by="bins",
         preset_grid_row=True,
