@@ -151,6 +151,7 @@ def test_an_export_folder_is_a_policy_folder_eval_and_play_take_and_resume_refus
     export_run(runs[0], folder)
     slim = (folder / "checkpoints" / "last.pt").stat().st_size
     assert slim < (runs[0] / "checkpoints" / "last.pt").stat().st_size  # no optimiser, critic or env state
+    assert str(runs[0].parent) not in (folder / "checkpoints" / "last.pt").read_bytes().decode("latin-1")
     original = load_policies(runs[0] / "checkpoints" / "last.pt")
     again = load_policies(folder / "checkpoints" / "last.pt")
     history = torch.randn(3, original.config.env.history_length * POLICY_DIM)

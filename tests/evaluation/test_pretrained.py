@@ -32,6 +32,8 @@ def test_a_committed_student_is_the_same_policy_in_each_export_and_its_checkpoin
     policies = load_policies(folder / "checkpoints" / "last.pt")  # weights_only, as every checkpoint loads
     sidecar = json.loads((folder / "policy.json").read_text())
     assert sidecar["robot"] == policies.config.env.robot and sidecar["iteration"] == policies.iteration
+    assert sidecar["motor"]["model"] == policies.config.env.motor.envelope  # the motors it trained against
+    assert policies.config.log_dir == Path(".")  # no path of the machine it trained on
     history = torch.randn(4, sidecar["input"]["shape"][1], generator=torch.Generator().manual_seed(0))
     with torch.no_grad():
         expected = policies.student(history).numpy()

@@ -25,7 +25,7 @@ from hacl.curricula.base import curriculum_from_config
 from hacl.envs.config import MODEL_DAMPING
 from hacl.errors import HaclError
 from hacl.provenance import COMMITS_FILE, commit, versions
-from hacl.serialization import build_config, plain
+from hacl.serialization import build_config, plain, portable
 from hacl.training.config import TrainConfig
 
 CHECKPOINT_FORMAT = "hacl-checkpoint-3"
@@ -113,8 +113,10 @@ def check_resumable(state: dict[str, Any], path: Path) -> None:
 def policy_checkpoint(state: dict[str, Any]) -> dict[str, Any]:
     """A checkpoint with only what evaluation, video and export need (the teacher's actor, the student's
     adaptation module, the config and the logged history): a few MB instead of the run's optimiser, critic,
-    curriculum and env state. Marked :data:`POLICY_ONLY`, so that a resume refuses it in one line."""
+    curriculum and env state. Marked :data:`POLICY_ONLY`, so that a resume refuses it in one line. Its config's
+    ``log_dir`` is ``.``: a shipped policy names no path of the machine it trained on."""
     return state | {
+        "config": portable(state["config"]),
         "ppo": {"actor_state_dict": state["ppo"]["actor_state_dict"]},
         "student": {"adaptation": state["student"]["adaptation"]},
         "curriculum": {},
