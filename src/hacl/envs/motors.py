@@ -37,6 +37,25 @@ Envelope = Literal["clip", "dc"]
 
 
 @dataclass(frozen=True)
+class EnvelopeWords:
+    """What a motor model is, for the two readers of a policy: an evaluation's reader and a robot-side user."""
+
+    plain: str
+    """In words, for ``hacl eval``'s report."""
+    formula: str
+    """As the torque a joint gets, for an exported policy's ``policy.json``."""
+
+
+ENVELOPE_WORDS: dict[Envelope, EnvelopeWords] = {
+    "clip": EnvelopeWords("the torque clipped at its peak", "torque clipped to torque_limits at every joint speed"),
+    "dc": EnvelopeWords(
+        "the DC motors' torque-speed lines",
+        "torque within [-stall (1 + w / w0), stall (1 - w / w0)], capped at +-torque_limits",
+    ),
+}
+
+
+@dataclass(frozen=True)
 class MotorConfig:
     """The joints' motor model (:mod:`hacl.envs.motors`)."""
 

@@ -23,7 +23,7 @@ import numpy as np
 import torch
 import yaml
 
-from hacl.envs.motors import MotorConfig, MotorEnvelope
+from hacl.envs.motors import ENVELOPE_WORDS, MotorConfig, MotorEnvelope
 from hacl.envs.observations import ANG_VEL_SCALE, COMMAND_SCALE, DOF_VEL_SCALE, STUDENT_GROUP, observation_layout
 from hacl.errors import HaclError
 from hacl.robots import NUM_JOINTS, get_robot
@@ -100,12 +100,11 @@ def sidecar(policies, checkpoint: str) -> dict[str, Any]:
 
 def _motor(motor: MotorConfig, robot) -> dict[str, Any]:
     """The motor model the policy trained against, so that a robot-side user knows what it expects."""
+    words = {"model": motor.envelope, "meaning": ENVELOPE_WORDS[motor.envelope].formula}
     if motor.envelope == "clip":
-        return {"model": "clip", "meaning": "torque clipped to torque_limits at every joint speed"}
+        return words
     envelope = MotorEnvelope.of(robot, motor)
-    return {
-        "model": "dc",
-        "meaning": "torque within [-stall (1 + w / w0), stall (1 - w / w0)], capped at +-torque_limits",
+    return words | {
         "stall_torque": envelope.stall.tolist(),
         "no_load_speed": envelope.no_load.tolist(),
     }

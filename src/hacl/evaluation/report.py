@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from hacl.curricula.base import Curriculum, curriculum_label
+from hacl.envs.motors import ENVELOPE_WORDS
 from hacl.evaluation import effort, metrics, plots
 from hacl.evaluation.evaluate import (
     METRICS,
@@ -145,17 +146,14 @@ def command_table(rows: list[dict[str, float]], aggregated: bool = False) -> lis
     return lines
 
 
-MOTOR_MODELS = {"clip": "the torque clipped at its peak", "dc": "the DC motors' torque-speed lines"}
-
-
 def _motors(result: dict[str, Any]) -> str:
     """Which motor model the evaluation ran, and the one the run trained with where they differ."""
     motors = result.get("motors")
     if motors is None:  # an evaluation from before it was recorded: the run's own
         return ""
-    text = f"; motors: {MOTOR_MODELS[motors['evaluated']]}"
+    text = f"; motors: {ENVELOPE_WORDS[motors['evaluated']].plain}"
     if motors["evaluated"] != motors["trained"]:
-        text += f" (trained with {MOTOR_MODELS[motors['trained']]})"
+        text += f" (trained with {ENVELOPE_WORDS[motors['trained']].plain})"
     return text
 
 
